@@ -1,0 +1,31 @@
+# hanml — make targets. `make help` lists them.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.DEFAULT_GOAL := help
+.PHONY: help install lint test format
+
+help: ## list the targets
+	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+install: $(STAMP) ## create .venv and install hanml with its dev tools
+
+lint: $(STAMP) ## ruff and mypy
+	$(VENV)/bin/ruff check toolchain tests
+	$(VENV)/bin/ruff format --check toolchain tests
+	$(VENV)/bin/mypy
+
+format: $(STAMP) ## apply ruff's formatting and safe fixes
+	$(VENV)/bin/ruff check --fix toolchain tests
+	$(VENV)/bin/ruff format toolchain tests
+
+test: lint ## lint, then run the test suite
+	$(VENV)/bin/pytest

@@ -1,0 +1,93 @@
+"""Diagnostics: positioned errors and warnings, rendered ruff-style with the line and a caret."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+from toolchain.chronicles.model import Span
+
+Severity = Literal["error", "warning"]
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One problem in a file: where, what, and optionally how to fix it."""
+
+    span: Span | None
+    message: str
+    hint: str | None = None
+    severity: Severity = "error"
+
+    def sort_key(self) -> tuple[str, int, int, str]:
+        if self.span is None:
+            return ("", 0, 0, self.message)
+        return (self.span.file, self.span.line, self.span.column, self.message)
+
+
+class HanmlError(Exception):
+    """A user-facing failure: the CLI prints the diagnostics and exits with ``exit_code``."""
+
+    def __init__(self, diagnostics: Iterable[Diagnostic] | str, exit_code: int = 1) -> None:
+        if isinstance(diagnostics, str):
+            diagnostics = [Diagnostic(None, diagnostics)]
+        self.diagnostics: list[Diagnostic] = sorted(diagnostics, key=Diagnostic.sort_key)
+        self.exit_code = exit_code
+        super().__init__("\n".join(d.message for d in self.diagnostics))
+
+
+@dataclass
+class Sources:
+    """The text of every file read, so diagnostics can quote the offending line."""
+
+    texts: dict[str, str] = field(default_factory=dict)
+
+    def add(self, name: str, text: str) -> None:
+        self.texts[name] = text
+
+    def line(self, name: str, line: int) -> str | None:
+        text = self.texts.get(name)
+        if text is None:
+            try:
+                with open(name, encoding="utf-8") as handle:
+                    text = handle.read()
+            except OSError:
+                return None
+            self.texts[name] = text
+        lines = text.splitlines()
+        return lines[line - 1] if 0 < line <= len(lines) else None
+
+
+def render(diagnostic: Diagnostic, sources: Sources | Mapping[str, str] | None = None) -> str:
+    """``path:line:col: error: message``, then the line with its number and a caret."""
+    if sources is None:
+        sources = Sources()
+    elif not isinstance(sources, Sources):
+        sources = Sources(dict(sources))
+    span = diagnostic.span
+    head = f"{diagnostic.severity}: {diagnostic.message}"
+    if span is None:
+        out = [head]
+    else:
+        out = [f"{span}: {head}"]
+        text = sources.line(span.file, span.line)
+        if text is not None:
+            text = text.expandtabs(1)
+            width = len(str(span.line))
+            length = (
+                span.end_column - span.column
+                if span.end_line == span.line and span.end_column > span.column
+                else max(len(text) - span.column + 1, 1)
+            )
+            out.append(f"{span.line:>{width + 3}} | {text}")
+            out.append(f"{'':>{width + 3}} | {' ' * (span.column - 1)}{'^' * length}")
+    if diagnostic.hint:
+        out.append(f"  hint: {diagnostic.hint}")
+    return "\n".join(out)
+
+
+def render_all(
+    diagnostics: Iterable[Diagnostic], sources: Sources | Mapping[str, str] | None = None
+) -> str:
+    return "\n".join(render(d, sources) for d in diagnostics)
