@@ -1,0 +1,1 @@
+"""The ANML-with-hierarchy language: grammar, reader and writer."""
