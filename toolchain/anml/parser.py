@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -19,7 +20,7 @@ from lark.exceptions import (
     VisitError,
 )
 from lark.lexer import PatternStr
-from lark.tree import Meta
+from lark.tree import Meta, Tree
 
 from toolchain.chronicles.model import (
     END,
@@ -33,8 +34,8 @@ from toolchain.chronicles.model import (
     Effect,
     EffectOp,
     Expr,
-    IntType,
     Interval,
+    IntType,
     Lit,
     Model,
     ObjectDecl,
@@ -272,7 +273,7 @@ class _Builder(Transformer[Token, Model]):
         if parent == "object":
             parent = None
         decl = TypeDecl(names[0].text, parent, names[0].span)
-        links = tuple(zip(names[1:-1], names[2:], strict=True))
+        links = tuple(itertools.pairwise(names))
         return _TypeStmt(decl, links)
 
     def _state_var(self, meta: Meta, children: list[Any]) -> StateVar:
@@ -566,12 +567,15 @@ class _Builder(Transformer[Token, Model]):
     def neg(self, meta: Meta, c: list[Any]) -> Expr:
         operand = c[1]
         span = self._span(meta)
-        if isinstance(operand, Lit) and operand.kind != "bool" and operand.span is not None:
-            # `-1` is a number; `- (1)` or `-x` stay operators
-            if span is not None and span.end_column - span.column == (
-                operand.span.end_column - operand.span.column + 1
-            ):
-                return Lit(-operand.value, span)
+        # `-1` (the minus sign touching a number) is a number; `- (1)` or `-x` stay operators
+        if (
+            isinstance(operand, Lit)
+            and operand.kind != "bool"
+            and operand.span is not None
+            and span is not None
+            and span.end_column - span.column == operand.span.end_column - operand.span.column + 1
+        ):
+            return Lit(-operand.value, span)
         return self._op(meta, "neg", (operand,))
 
     @v_args(meta=True)
@@ -593,8 +597,9 @@ class _Builder(Transformer[Token, Model]):
                 inner = item.effects if isinstance(item, _QuantEffects) else (item,)
                 flat.extend(replace(e, forall=params.params + e.forall) for e in inner)
             return _QuantEffects(tuple(flat), span)
-        quantifier = "forall" if str(keyword) == "forall" else "exists"
-        return Quant(quantifier, params.params, tuple(items), span)
+        if str(keyword) == "forall":
+            return Quant("forall", params.params, tuple(items), span)
+        return Quant("exists", params.params, tuple(items), span)
 
     @v_args(meta=True)
     def ref(self, meta: Meta, c: list[Any]) -> Ref:
@@ -660,20 +665,20 @@ def _assemble(items: Iterable[Any], builder: _Builder) -> Model:
         else:
             pieces.extend(item)
     for child, parent in links:
-        decl = types.get(child.text)
+        linked = types.get(child.text)
         parent_name = None if parent.text == "object" else parent.text
-        if decl is None:
+        if linked is None:
             builder._error(
                 child.span,
                 f"unknown type '{child.text}'",
                 f"declare it: 'type {child.text} < {parent.text};'",
             )
-        elif decl.parent is None:
-            types[child.text] = replace(decl, parent=parent_name)
-        elif decl.parent != parent_name:
+        elif linked.parent is None:
+            types[child.text] = replace(linked, parent=parent_name)
+        elif linked.parent != parent_name:
             builder._error(
                 parent.span,
-                f"type '{child.text}' already has parent '{decl.parent}', not '{parent.text}'",
+                f"type '{child.text}' already has parent '{linked.parent}', not '{parent.text}'",
                 "a type has a single parent",
             )
     fields = builder._sort(pieces, top_level=True)
@@ -716,7 +721,7 @@ def _describe(terminal: str) -> str:
 def _expected(terminals: Iterable[str]) -> str:
     words = sorted({_describe(t) for t in terminals})
     if len(words) > 8:
-        words = [w for w in words if w.startswith("'")][:8] + ["..."]
+        words = [*[w for w in words if w.startswith("'")][:8], "..."]
     return ", ".join(words)
 
 
@@ -739,7 +744,8 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
     line = getattr(error, "line", None) or 1
     column = getattr(error, "column", None) or 1
     if isinstance(error, UnexpectedCharacters):
-        char = text[error.pos_in_stream] if error.pos_in_stream < len(text) else ""
+        pos = error.pos_in_stream or 0
+        char = text[pos] if pos < len(text) else ""
         span = Span(filename, line, column, line, column + 1)
         if char == "=":
             return Diagnostic(
@@ -796,26 +802,25 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
 # ----------------------------------------------------------------- entry points
 
 
-def parse_items(text: str, filename: str) -> list[Any]:
-    """The items of one file (declarations and statements), not yet assembled."""
+def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
+    """The items of one file (declarations and statements, not yet assembled) and the
+    problems found while shaping them. A syntax error raises at once."""
     try:
         tree = _parser().parse(text)
     except UnexpectedInput as error:
         raise HanmlError([_syntax_error(error, text, filename)]) from None
     builder = _Builder(filename)
-    # the tree's root children are the items: transform them without assembling
     try:
-        items = [builder.transform(child) for child in tree.children]
+        items = [builder.transform(cast(Tree[Token], child)) for child in tree.children]
     except VisitError as error:  # pragma: no cover - a bug in the builder
         raise error.orig_exc from None
-    if builder.diagnostics:
-        raise HanmlError(builder.diagnostics)
-    return items
+    return items, builder.diagnostics
 
 
 def parse_text(text: str, filename: str = "<string>") -> Model:
     """Parse one file holding a domain, a problem, or both."""
-    return _build([parse_items(text, filename)], filename)
+    items, diagnostics = parse_items(text, filename)
+    return _build([items], diagnostics, filename)
 
 
 def parse_files(paths: Sequence[str | Path]) -> Model:
@@ -832,16 +837,18 @@ def parse_files(paths: Sequence[str | Path]) -> Model:
             diagnostics.append(Diagnostic(None, f"cannot read {path}: not UTF-8 text"))
             continue
         try:
-            all_items.append(parse_items(text, str(path)))
+            items, found = parse_items(text, str(path))
         except HanmlError as error:
             diagnostics.extend(error.diagnostics)
-    if diagnostics:
-        raise HanmlError(diagnostics)
-    return _build(all_items, str(paths[0]) if paths else "<none>")
+            continue
+        all_items.append(items)
+        diagnostics.extend(found)
+    return _build(all_items, diagnostics, str(paths[0]) if paths else "<none>")
 
 
-def _build(item_lists: Sequence[list[Any]], filename: str) -> Model:
+def _build(item_lists: Sequence[list[Any]], found: list[Diagnostic], filename: str) -> Model:
     builder = _Builder(filename)
+    builder.diagnostics.extend(found)
     model = _assemble((item for items in item_lists for item in items), builder)
     if builder.diagnostics:
         raise HanmlError(builder.diagnostics)

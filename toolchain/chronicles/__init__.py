@@ -1,7 +1,10 @@
-"""The chronicle model: language-neutral, frozen dataclasses (no lark, jinja2 or unified_planning)."""
+"""The chronicle model: language-neutral frozen dataclasses (no lark, jinja2 or UP)."""
 
 from toolchain.chronicles.model import (
+    ALL,
     BOOL,
+    END,
+    START,
     Action,
     Assignment,
     BoolType,
@@ -11,8 +14,8 @@ from toolchain.chronicles.model import (
     Domain,
     Effect,
     Expr,
-    IntType,
     Interval,
+    IntType,
     Lit,
     Method,
     Model,
@@ -28,18 +31,18 @@ from toolchain.chronicles.model import (
     StateVar,
     Subtask,
     TaskDecl,
+    TimepointDecl,
     TypeDecl,
     ValueType,
-    TimepointDecl,
     Wildcard,
     at,
-    ALL,
-    END,
-    START,
 )
 
 __all__ = [
+    "ALL",
     "BOOL",
+    "END",
+    "START",
     "Action",
     "Assignment",
     "BoolType",
@@ -66,12 +69,9 @@ __all__ = [
     "StateVar",
     "Subtask",
     "TaskDecl",
+    "TimepointDecl",
     "TypeDecl",
     "ValueType",
-    "TimepointDecl",
     "Wildcard",
     "at",
-    "ALL",
-    "END",
-    "START",
 ]

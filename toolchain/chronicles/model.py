@@ -40,7 +40,7 @@ class Span:
 
 
 def _span() -> Span | None:
-    return field(default=None, compare=False, hash=False, repr=False)  # type: ignore[return-value]
+    return field(default=None, compare=False, hash=False, repr=False)
 
 
 # --------------------------------------------------------------------------- types

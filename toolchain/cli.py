@@ -1,0 +1,128 @@
+"""The `hanml` command line: a thin typer layer over toolchain.pipeline."""
+
+from __future__ import annotations
+
+import os
+import sys
+import traceback
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+from typing import Annotated, ParamSpec, TypeVar
+
+import typer
+
+from toolchain import __version__, pipeline
+from toolchain.diagnostics import HanmlError, render_all
+
+app = typer.Typer(
+    name="hanml",
+    help="Hierarchical temporal planning: ANML with hierarchy, chronicles and Aries.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+Files = Annotated[list[Path], typer.Argument(help="Files read together, in order.")]
+
+
+def _err(text: str) -> None:
+    print(text, file=sys.stderr)
+
+
+def guarded(func: Callable[P, R]) -> Callable[P, R]:
+    """Turn every failure into a message and an exit code: never a traceback."""
+
+    @wraps(func)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        try:
+            return func(*args, **kwargs)
+        except HanmlError as error:
+            _err(render_all(error.diagnostics))
+            raise typer.Exit(error.exit_code) from None
+        except typer.Exit:
+            raise
+        except KeyboardInterrupt:
+            _err("interrupted")
+            raise typer.Exit(130) from None
+        except Exception as error:  # a bug of ours: say so, briefly
+            if os.environ.get("HANML_DEBUG"):
+                traceback.print_exc()
+            _err(f"internal error: {type(error).__name__}: {error}")
+            _err("this is a bug in hanml; set HANML_DEBUG=1 to see the traceback")
+            raise typer.Exit(3) from None
+
+    return wrapper
+
+
+@app.callback(invoke_without_command=True)
+def _root(
+    version: Annotated[bool, typer.Option("--version", help="Print the version.")] = False,
+) -> None:
+    if version:
+        print(f"hanml {__version__}")
+        raise typer.Exit(0)
+
+
+@app.command()
+@guarded
+def check(files: Files) -> None:
+    """Parse and check FILES (a domain, then a problem); print a summary or the errors."""
+    model = pipeline.load(files)
+    print(f"ok: {pipeline.summary(model)}")
+
+
+@app.command()
+@guarded
+def fmt(
+    files: Files,
+    check_only: Annotated[
+        bool, typer.Option("--check", help="Only report files that are not canonical.")
+    ] = False,
+    write: Annotated[bool, typer.Option("--write", help="Rewrite the files in place.")] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="With --write: also rewrite files with comments.")
+    ] = False,
+) -> None:
+    """Print FILES in canonical form (or check, or rewrite them)."""
+    results = [pipeline.format_file(f) for f in files]
+    if check_only:
+        changed = [r for r in results if r.changed]
+        for r in changed:
+            _err(f"would reformat {r.path}")
+        if changed:
+            raise typer.Exit(1)
+        print(f"{len(results)} file{'s' if len(results) != 1 else ''} already canonical")
+        return
+    if write:
+        refused = [r for r in results if r.changed and pipeline.has_comments(r.original)]
+        if refused and not force:
+            for r in refused:
+                _err(f"{r.path}: not rewritten: formatting would drop its comments")
+            _err("  hint: pass --force to rewrite anyway, or keep them with 'hanml fmt FILE'")
+            raise typer.Exit(1)
+        for r in results:
+            if r.changed:
+                pipeline.write_atomic(r.path, r.formatted)
+                _err(f"reformatted {r.path}")
+        return
+    for r in results:
+        sys.stdout.write(r.formatted)
+
+
+@app.command()
+@guarded
+def dump(files: Files) -> None:
+    """Print every chronicle of FILES in the paper's layout."""
+    sys.stdout.write(pipeline.dump(pipeline.load(files)))
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,117 @@
+"""The pipeline: every job the CLI offers, as plain functions over files and models."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from toolchain.chronicles.model import Model
+from toolchain.diagnostics import Diagnostic, HanmlError
+
+ANML_SUFFIXES = (".anml",)
+
+
+def _language(path: Path) -> str:
+    if path.suffix.lower() in ANML_SUFFIXES:
+        return "anml"
+    raise HanmlError(
+        [Diagnostic(None, f"{path}: unknown file type '{path.suffix}'", "hanml reads .anml files")]
+    )
+
+
+def parse(paths: Sequence[str | Path]) -> Model:
+    """Read files together, in order, into one model (no semantic check)."""
+    if not paths:
+        raise HanmlError("no input files")
+    files = [Path(p) for p in paths]
+    for path in files:
+        _language(path)
+    from toolchain.anml.parser import parse_files
+
+    return parse_files(files)
+
+
+def load(paths: Sequence[str | Path]) -> Model:
+    """Read and check files together; every semantic problem is reported at once."""
+    from toolchain.chronicles.check import check
+
+    model = parse(paths)
+    errors = [d for d in check(model) if d.severity == "error"]
+    if errors:
+        raise HanmlError(errors)
+    return model
+
+
+def summary(model: Model) -> str:
+    d, p = model.domain, model.problem
+    counts = [
+        (len(d.types), "type"),
+        (len(d.fluents), "fluent"),
+        (len(d.constants), "constant"),
+        (len(d.actions), "action"),
+        (len(d.tasks), "task"),
+        (len(d.methods), "method"),
+        (len(p.objects), "object"),
+    ]
+    return ", ".join(f"{n} {word}{'' if n == 1 else 's'}" for n, word in counts)
+
+
+# --------------------------------------------------------------------- formatting
+
+
+@dataclass(frozen=True)
+class Formatted:
+    path: Path
+    original: str
+    formatted: str
+
+    @property
+    def changed(self) -> bool:
+        return self.original != self.formatted
+
+
+def format_file(path: str | Path) -> Formatted:
+    """The canonical form of one file (parsed alone: a domain, a problem, or both)."""
+    from toolchain.anml.parser import parse_text
+    from toolchain.anml.writer import write
+
+    file = Path(path)
+    _language(file)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as error:
+        raise HanmlError(f"cannot read {file}: {error.strerror}") from None
+    return Formatted(file, text, write(parse_text(text, str(file))))
+
+
+def has_comments(text: str) -> bool:
+    from toolchain.anml.parser import _skip_comments
+
+    return _skip_comments(text) != text
+
+
+def write_atomic(path: str | Path, text: str) -> None:
+    """Replace ``path`` with ``text`` so that a crash leaves the old file or the new one."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        if target.exists():
+            os.chmod(tmp, target.stat().st_mode & 0o777)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def dump(model: Model) -> str:
+    from toolchain.anml.dump import dump_model
+
+    return dump_model(model)
