@@ -1,0 +1,142 @@
+"""The CoHoMa models' template context: a mission turned into the facts the templates print."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from toolchain.diagnostics import HanmlError
+from toolchain.mission import Edge, Mission
+
+ModelName = Literal["natural", "optimized"]
+MODELS: tuple[ModelName, ...] = ("natural", "optimized")
+
+# the paper's vehicle types, one per way of moving
+CATEGORY = {"walk": "Humans", "fly": "UAV", "roll": "UGV"}
+MOVE_ACTION = {"walk": "walk", "fly": "fly", "roll": "roll"}
+
+
+@dataclass(frozen=True)
+class Fact:
+    """One static fact or initial value: ``name(args) := value``."""
+
+    name: str
+    args: tuple[str, ...]
+    value: str = "true"
+
+    def __str__(self) -> str:
+        return f"{self.name}({', '.join(self.args)}) := {self.value};"
+
+
+def _both_ways(edge: Edge) -> tuple[tuple[str, str], tuple[str, str]]:
+    return (edge.a, edge.b), (edge.b, edge.a)
+
+
+def domain_context(mission: Mission) -> dict[str, Any]:
+    kind_types = [
+        {"name": k.name, "parent": CATEGORY[k.move]}
+        for k in mission.kinds
+        if k.name != CATEGORY[k.move]
+    ]
+    obstacle_types = [
+        {
+            "name": t.name,
+            "parent": t.parent,
+            "duration": t.secure_duration,
+            "on_site": t.on_site,
+        }
+        for t in mission.obstacle_types
+    ]
+    return {
+        "mission": mission.name,
+        "kind_types": kind_types,
+        "obstacle_types": obstacle_types,
+        "has_remote": any(not t.on_site for t in mission.obstacle_types),
+        "has_on_site": any(t.on_site for t in mission.obstacle_types),
+    }
+
+
+def problem_context(mission: Mission, model: ModelName) -> dict[str, Any]:
+    crowded = defaultdict(list)
+    for o in mission.unsecured_obstacles:
+        crowded[o.at].append(o.name)
+    for location, names in crowded.items():
+        if len(names) > 1:
+            raise HanmlError(
+                f"{mission.file or mission.name}: {location} holds {len(names)} unsecured "
+                f"obstacles ({', '.join(names)}); the CoHoMa templates allow one per location: "
+                "secure or merge them"
+            )
+    objects: dict[str, list[str]] = defaultdict(list)
+    for v in mission.vehicles:
+        objects[v.kind].append(v.name)
+    objects["Location"] = [loc.name for loc in mission.locations]
+    for o in mission.obstacles:
+        objects[o.type].append(o.name)
+
+    path: list[Fact] = []
+    dur: list[Fact] = []
+    explore: list[Fact] = []
+    for v in mission.vehicles:
+        kind = mission.kind_of(v)
+        if kind.robot and model == "optimized":
+            for (f, t), minutes in mission.complete_graph(kind).items():
+                path.append(Fact("path", (v.name, f, t)))
+                dur.append(Fact("dur", (v.name, f, t), str(minutes)))
+        else:
+            for edge in mission.edges_for(kind):
+                for f, t in _both_ways(edge):
+                    path.append(Fact("path", (v.name, f, t)))
+                    dur.append(Fact("dur", (v.name, f, t), str(mission.duration(kind, edge))))
+        for mode in kind.explores:
+            for edge in mission.edges_for(kind):
+                minutes = str(mission.explore_duration(kind, edge))
+                for f, t in _both_ways(edge):
+                    explore.append(Fact(f"can_explore_{mode}", (v.name, f, t)))
+                    explore.append(Fact("edur", (v.name, f, t), minutes))
+
+    obstacles: list[Fact] = []
+    for o in mission.obstacles:
+        obstacles.append(Fact("obs_loc", (o.name,), o.at))
+        secured_by = mission.obstacle_type(o.type).secured_by
+        for r in mission.robots:
+            if r.kind in secured_by:
+                obstacles.append(Fact("can_secure", (r.name, o.name)))
+
+    initial = [Fact("loc", (v.name,), v.at) for v in mission.vehicles]
+    for mode, edges in (("air", mission.explored_air), ("ground", mission.explored_ground)):
+        for edge in edges:
+            for f, t in _both_ways(edge):
+                initial.append(Fact(f"explored_{mode}", (f, t)))
+    initial += [Fact("clear", (o.at,), "false") for o in mission.unsecured_obstacles]
+    initial += [Fact("secured", (o.name,)) for o in mission.obstacles if o.secured]
+
+    return {
+        "mission": mission.name,
+        "model": model,
+        "objects": [{"type": t, "names": names} for t, names in objects.items() if names],
+        "path": path,
+        "dur": dur,
+        "explore": explore,
+        "obstacles": obstacles,
+        "initial": initial,
+        "goals": [{"vehicle": g.vehicle, "at": g.at} for g in mission.objective],
+        "vehicles": [v.name for v in mission.vehicles],
+    }
+
+
+def render_model(mission: Mission, model: ModelName, source: str) -> tuple[str, str]:
+    """The domain and problem files of ``model`` for ``mission``, headers included."""
+    from toolchain.render.environment import render_template, with_header
+
+    if model not in MODELS:
+        raise HanmlError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
+    domain_template = f"cohoma/{model}.anml.j2"
+    problem_template = "cohoma/problem.anml.j2"
+    domain = render_template(domain_template, domain_context(mission))
+    problem = render_template(problem_template, problem_context(mission, model))
+    return (
+        with_header(domain, source, f"domains/{domain_template}"),
+        with_header(problem, source, f"domains/{problem_template}"),
+    )
