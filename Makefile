@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test format
+.PHONY: help install lint test format domains golden
 
 help: ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -29,3 +29,9 @@ format: $(STAMP) ## apply ruff's formatting and safe fixes
 
 test: lint ## lint, then run the test suite
 	$(VENV)/bin/pytest
+
+domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the templates
+	$(PY) -m toolchain.render.golden --domains $(if $(FORCE),--force)
+
+golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
+	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)

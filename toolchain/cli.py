@@ -120,6 +120,24 @@ def dump(files: Files) -> None:
     sys.stdout.write(pipeline.dump(pipeline.load(files)))
 
 
+@app.command()
+@guarded
+def render(
+    mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
+    model: Annotated[str, typer.Option("--model", "-m", help="natural or optimized.")] = "optimized",
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("out"),
+    force: Annotated[
+        bool, typer.Option("--force", help="Overwrite files that were edited by hand.")
+    ] = False,
+) -> None:
+    """Render a mission into OUT/domain.anml and OUT/problem.anml."""
+    written = pipeline.render(mission, model, out, force)
+    for path in written:
+        _err(f"wrote {path}")
+    if not written:
+        _err(f"{out}/domain.anml and {out}/problem.anml are up to date")
+
+
 def main() -> None:
     app()
 

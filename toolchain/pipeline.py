@@ -8,8 +8,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from toolchain.chronicles.model import Model
+from toolchain import mission as mission_io
+from toolchain.chronicles.model import Model, Span
 from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.mission import Mission
 
 ANML_SUFFIXES = (".anml",)
 
@@ -109,6 +111,75 @@ def write_atomic(path: str | Path, text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+# ----------------------------------------------------------------------- missions
+
+
+def load_mission(path: str | Path) -> Mission:
+    """A validated mission; its problems become positioned diagnostics."""
+    try:
+        return mission_io.load_mission(path)
+    except mission_io.MissionError as error:
+        raise HanmlError([_mission_diagnostic(e) for e in error.errors]) from None
+
+
+def _mission_diagnostic(error: mission_io.MissionDiagnostic) -> Diagnostic:
+    span = None
+    if error.line is not None:
+        column = error.column or 1
+        span = Span(error.file, error.line, column, error.line, column + 1)
+    where = "" if span is not None else f"{error.file}: "
+    prefix = f"{error.key_path}: " if error.key_path else ""
+    return Diagnostic(span, f"{where}{prefix}{error.message}")
+
+
+def render(
+    mission_path: str | Path, model: str, out_dir: str | Path, force: bool = False
+) -> list[Path]:
+    """Render ``model`` for a mission into OUT/domain.anml and OUT/problem.anml.
+
+    Both files are checked before anything is written; a target that was edited by hand
+    (or not made by hanml) is left alone unless ``force``. Returns the files written.
+    """
+    from toolchain.anml.parser import parse_text
+    from toolchain.chronicles.check import check
+    from toolchain.render.cohoma import MODELS, render_model
+    from toolchain.render.environment import file_state
+
+    if model not in MODELS:
+        raise HanmlError(f"unknown model {model!r} (choose {' or '.join(MODELS)})")
+    mission = load_mission(mission_path)
+    domain, problem = render_model(mission, model, str(mission_path))  # type: ignore[arg-type]
+    out = Path(out_dir)
+    targets = {out / "domain.anml": domain, out / "problem.anml": problem}
+    rendered = parse_text(domain + problem, f"<rendered {model} model>")
+    problems = check(rendered)
+    if problems:  # a template bug, not the user's
+        raise HanmlError(
+            [Diagnostic(None, "the rendered files do not check (a template bug):"), *problems]
+        )
+    refused = []
+    for path in targets:
+        state = file_state(path)
+        if state.exists and state.edited and not force:
+            what = "was edited by hand" if state.rendered else "was not made by hanml render"
+            refused.append(
+                Diagnostic(
+                    None,
+                    f"{path} {what}; not overwritten",
+                    "pass --force to overwrite it, or render into another directory with -o",
+                )
+            )
+    if refused:
+        raise HanmlError(refused)
+    written = []
+    for path, text in targets.items():
+        if path.exists() and path.read_text(encoding="utf-8") == text:
+            continue
+        write_atomic(path, text)
+        written.append(path)
+    return written
 
 
 def dump(model: Model) -> str:
