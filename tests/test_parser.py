@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -92,11 +93,13 @@ def test_sketch_maps_to_chronicles() -> None:
     )
     delay = Op("+", (Ref("end", (a("s1"),)), Lit(2)))
     assert method.constraints == (Constraint(Op("<=", (delay, Ref("start", (a("s2"),))))),)
-    assert p.objects == (
+    # one file declaring actions is a domain: its instances are the domain's objects
+    assert d.objects == (
         ObjectDecl("L1", "Location"),
         ObjectDecl("L2", "Location"),
         ObjectDecl("uav1", "UAV"),
     )
+    assert p.objects == ()
     assert p.values == (Assignment(Ref("path", (a("L1"), a("L2"))), Lit(True)),)
     assert p.init.effects == (
         Effect(Interval(START, START), Ref("loc", (a("uav1"),)), ":=", a("L1")),
@@ -202,7 +205,9 @@ def test_files_read_together(tmp_path: Path) -> None:
     dom.write_text(SKETCH.split("instance")[0])
     prob.write_text("instance" + SKETCH.split("instance", 1)[1])
     together = parse_files([dom, prob])
-    assert together == parse_text(SKETCH)
+    single = parse_text(SKETCH)
+    assert together.domain == replace(single.domain, objects=())
+    assert together.problem == replace(single.problem, objects=single.domain.objects)
     assert together.problem.objects[0].span.file == str(prob)  # type: ignore[union-attr]
 
 

@@ -133,6 +133,7 @@ class _Header:
 @dataclass(frozen=True)
 class _Objects:
     objects: tuple[ObjectDecl, ...]
+    in_domain: bool = False  # declared in a file that declares actions, tasks or methods
 
 
 Piece = Condition | Effect | Constraint | Subtask | TimepointDecl | Param | _Untimed
@@ -640,6 +641,7 @@ def _assemble(items: Iterable[Any], builder: _Builder) -> Model:
     actions: list[Chronicle] = []
     methods: list[Chronicle] = []
     objects: list[ObjectDecl] = []
+    domain_objects: list[ObjectDecl] = []
     pieces: list[Piece] = []
     for item in items:
         if isinstance(item, _TypeStmt):
@@ -657,7 +659,7 @@ def _assemble(items: Iterable[Any], builder: _Builder) -> Model:
         elif isinstance(item, _Header):
             (fluents if item.kind == "fluent" else constants).append(item.var)
         elif isinstance(item, _Objects):
-            objects.extend(item.objects)
+            (domain_objects if item.in_domain else objects).extend(item.objects)
         elif isinstance(item, TaskDecl):
             tasks.append(item)
         elif isinstance(item, Chronicle):
@@ -691,6 +693,7 @@ def _assemble(items: Iterable[Any], builder: _Builder) -> Model:
         tuple(tasks),
         tuple(actions),
         tuple(methods),
+        tuple(domain_objects),
     )
     return Model(domain, Problem(tuple(objects), values, init))
 
@@ -814,6 +817,9 @@ def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
         items = [builder.transform(cast(Tree[Token], child)) for child in tree.children]
     except VisitError as error:  # pragma: no cover - a bug in the builder
         raise error.orig_exc from None
+    # a file that declares chronicles or tasks is a domain: its instances are the domain's
+    if any(isinstance(i, Chronicle | TaskDecl) for i in items):
+        items = [replace(i, in_domain=True) if isinstance(i, _Objects) else i for i in items]
     return items, builder.diagnostics
 
 

@@ -179,7 +179,7 @@ class _Checker:
         for task in domain.tasks:
             self.where = task.span
             self._params(task.params, f"'{task.name}'")
-        for obj in problem.objects:
+        for obj in self.model.objects:
             self._object_type(obj.type, obj.span)
         for chronicle in (*domain.actions, *domain.methods, problem.init):
             self._chronicle(chronicle)
@@ -231,7 +231,7 @@ class _Checker:
             *domain.tasks,
             *domain.actions,
             *domain.methods,
-            *problem.objects,
+            *self.model.objects,
         ]
         for decl in spans:  # file order = the order files first appear in the model
             self._rank(decl.span)
@@ -258,7 +258,7 @@ class _Checker:
         names += [(c.name, c.span) for c in (*domain.actions, *domain.methods)]
         self._duplicates(names)
         state_vars = [(v.name, v.span) for v in (*domain.constants, *domain.fluents)]
-        objects = [(o.name, o.span) for o in problem.objects]
+        objects = [(o.name, o.span) for o in self.model.objects]
         self._duplicates(objects)
         # an object may not share its name with a state variable: both are bare names
         first_var = dict(reversed(state_vars))

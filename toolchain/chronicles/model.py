@@ -365,12 +365,16 @@ class Assignment:
 
 @dataclass(frozen=True)
 class Domain:
+    """Types, state variables, tasks and chronicles; ``objects`` are the domain's own
+    objects (HDDL's ``:constants``; ``instance`` declarations in a domain file)."""
+
     types: tuple[TypeDecl, ...] = ()
     constants: tuple[StateVar, ...] = ()
     fluents: tuple[StateVar, ...] = ()
     tasks: tuple[TaskDecl, ...] = ()
     actions: tuple[Chronicle, ...] = ()
     methods: tuple[Chronicle, ...] = ()
+    objects: tuple[ObjectDecl, ...] = ()
 
     def type(self, name: str) -> TypeDecl | None:
         return next((t for t in self.types if t.name == name), None)
@@ -415,3 +419,8 @@ class Model:
 
     domain: Domain = field(default_factory=Domain)
     problem: Problem = field(default_factory=Problem)
+
+    @property
+    def objects(self) -> tuple[ObjectDecl, ...]:
+        """Every object: the domain's, then the problem's."""
+        return (*self.domain.objects, *self.problem.objects)

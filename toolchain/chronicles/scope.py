@@ -107,7 +107,7 @@ class SymbolTable:
         self.tasks: dict[str, TaskDecl] = _first(domain.tasks)
         self.actions: dict[str, Chronicle] = _first(domain.actions)
         self.methods: dict[str, Chronicle] = _first(domain.methods)
-        self.objects: dict[str, ObjectDecl] = _first(problem.objects)
+        self.objects: dict[str, ObjectDecl] = _first(model.objects)
         self._ancestors: dict[str, tuple[str, ...]] = {}
 
     # -- types ---------------------------------------------------------------
