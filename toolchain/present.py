@@ -1,0 +1,111 @@
+"""Presenting plans: the operator's text timelines, the HMI's JSON, and the raw planner plan."""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from typing import Any
+
+from toolchain.plan import Plan, plan_to_json
+from toolchain.simplify import OperatorPlan, Step
+
+JSON_SCHEMA_VERSION = 1
+
+
+def clock(minutes: Fraction) -> str:
+    """Minutes from the plan start as ``mm:ss`` (or ``h:mm:ss`` from an hour on)."""
+    total = round(minutes * 60)
+    hours, rest = divmod(total, 3600)
+    mins, secs = divmod(rest, 60)
+    return f"{hours}:{mins:02d}:{secs:02d}" if hours else f"{mins:02d}:{secs:02d}"
+
+
+def _num(value: Fraction) -> int | float:
+    return int(value) if value.denominator == 1 else float(value)
+
+
+def text(plan: OperatorPlan, title: str | None = None) -> str:
+    """Aligned timelines, one vehicle after the other, then the makespan."""
+    lines: list[str] = []
+    if title:
+        lines += [title, ""]
+    width = max((len(v) for v in plan.timelines), default=0)
+    for vehicle, steps in plan.timelines.items():
+        label = vehicle if plan.known else "actions"
+        if not steps:
+            lines.append(f"{label:<{width}}  (nothing to do)")
+            continue
+        for i, step in enumerate(steps):
+            who = label if i == 0 else ""
+            lines.append(f"{who:<{width}}  {clock(step.start)}–{clock(step.end)}  {step.text}")
+    lines += ["", f"makespan {clock(plan.makespan)}"]
+    for key, value in plan.info.items():
+        if key in ("status", "optimality"):
+            lines.append(f"{key} {value}")
+    return "\n".join(lines) + "\n"
+
+
+def _step_json(step: Step) -> dict[str, Any]:
+    return {
+        "start": _num(step.start),
+        "end": _num(step.end),
+        "kind": step.kind,
+        "text": step.text,
+        "target": step.target,
+        "route": list(step.route),
+        "mode": step.mode,
+        "obstacle": step.obstacle,
+        "actions": [
+            {"name": a.name, "args": list(a.args), "start": _num(a.start), "end": _num(a.end)}
+            for a in step.actions
+        ],
+    }
+
+
+def to_json(plan: OperatorPlan, raw: Plan | None = None) -> dict[str, Any]:
+    """The HMI document (schema in docs/plan.md)."""
+    data: dict[str, Any] = {
+        "schema": JSON_SCHEMA_VERSION,
+        "unit_minutes": _num(plan.unit),
+        "makespan": _num(plan.makespan),
+        **{k: v for k, v in plan.info.items() if isinstance(v, str | int | float | bool)},
+        "vehicles": [
+            {"name": v, "steps": [_step_json(s) for s in steps]}
+            for v, steps in plan.timelines.items()
+        ],
+    }
+    if raw is not None:
+        data["plan"] = plan_to_json(raw)
+    return data
+
+
+def json_text(plan: OperatorPlan, raw: Plan | None = None) -> str:
+    return json.dumps(to_json(plan, raw), indent=2, ensure_ascii=False) + "\n"
+
+
+def raw_text(plan: Plan) -> str:
+    """The planner's full plan: timed actions, then the decomposition tree."""
+    lines = ["actions:"]
+    for a in plan.sorted():
+        lines.append(f"  {float(a.start):8.2f} {a.id}: {a}  [{float(a.duration):g}]")
+    if plan.refinements:
+        by_id = {r.id: r for r in plan.refinements}
+        actions = {a.id: a for a in plan.actions}
+        lines.append("decomposition:")
+
+        def walk(node: str, depth: int) -> None:
+            pad = "  " * depth
+            if node in by_id:
+                r = by_id[node]
+                lines.append(
+                    f"{pad}{r.id}: {r.task}({', '.join(r.args)}) -> "
+                    f"{r.method}({', '.join(r.method_args)})"
+                )
+                for child in r.subtasks:
+                    walk(child, depth + 1)
+            elif node in actions:
+                lines.append(f"{pad}{node}: {actions[node]}")
+
+        for root in plan.roots:
+            walk(root, 1)
+    return "\n".join(lines) + "\n"
