@@ -26,7 +26,9 @@ def test_every_mission_renders_and_checks_clean(mission: Path, model: str, tmp_p
         pytest.skip("an events file, not a mission")
     written = pipeline.render(mission, model, tmp_path)
     assert sorted(p.name for p in written) == ["domain.anml", "problem.anml"]
-    result = runner.invoke(app, ["check", str(tmp_path / "domain.anml"), str(tmp_path / "problem.anml")])
+    result = runner.invoke(
+        app, ["check", str(tmp_path / "domain.anml"), str(tmp_path / "problem.anml")]
+    )
     assert result.exit_code == 0, result.output
     assert result.output.startswith("ok: ")
 
