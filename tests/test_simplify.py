@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from fractions import Fraction as F
 
-from toolchain.plan import PlannedAction, Plan, plan_from_json, plan_to_json
+from toolchain.plan import Plan, PlannedAction, plan_from_json, plan_to_json
 from toolchain.present import clock, json_text, text, to_json
 from toolchain.simplify import simplify
 
