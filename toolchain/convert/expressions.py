@@ -1,0 +1,308 @@
+"""Expressions of the chronicle model as unified-planning FNodes.
+
+Names are resolved with :mod:`toolchain.chronicles.scope`; local names (parameters,
+variables, quantified variables being expanded) come from a substitution. Operators Aries
+does not read (``implies``, ``xor``, boolean ``==``) are rewritten into ``and``/``or``/``not``
+(an equivalence). Quantifiers over a finite domain (objects of a type, booleans, a small
+bounded integer range) are expanded into conjunctions/disjunctions over the problem's
+objects, which is exact since the objects are fixed; others stay UP ``Forall``/``Exists``.
+Timepoints are only allowed where a ``time`` builder is given (constraints).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from fractions import Fraction
+
+import unified_planning.model as upm
+from unified_planning.environment import Environment
+from unified_planning.model import FNode
+
+from toolchain.chronicles.model import (
+    BoolType,
+    Expr,
+    IntType,
+    Lit,
+    ObjectType,
+    Op,
+    Param,
+    Quant,
+    RealType,
+    Ref,
+    Span,
+    ValueType,
+    Wildcard,
+)
+from toolchain.chronicles.scope import Context, SymbolTable
+from toolchain.convert.timing import (
+    TimeComparison,
+    TimeError,
+    TimePoint,
+    comparison,
+    mentions_time,
+)
+
+MAX_EXPANSION = 10_000
+"""Largest domain (product of the quantified variables' domains) expanded in place."""
+
+Subst = Mapping[str, FNode]
+TimeBuilder = Callable[[TimePoint, Span | None], FNode]
+
+
+class Refused(Exception):
+    """A construct the conversion cannot express: becomes a positioned Diagnostic."""
+
+    def __init__(self, span: Span | None, message: str, hint: str | None = None) -> None:
+        super().__init__(message)
+        self.span = span
+        self.message = message
+        self.hint = hint
+
+
+def span_of(node: object) -> Span | None:
+    span = getattr(node, "span", None)
+    return span if isinstance(span, Span) else None
+
+
+class Expressions:
+    """Builds FNodes for the model's expressions in one UP environment."""
+
+    def __init__(
+        self,
+        env: Environment,
+        table: SymbolTable,
+        user_types: Mapping[str, upm.Type],
+        fluents: Mapping[str, upm.Fluent],
+        objects: Mapping[str, upm.Object],
+    ) -> None:
+        self.env = env
+        self.em = env.expression_manager
+        self.tm = env.type_manager
+        self.table = table
+        self.user_types = user_types
+        self.fluents = fluents
+        self.objects = objects
+
+    # -- types ----------------------------------------------------------------
+
+    def up_type(self, vtype: ValueType, span: Span | None = None) -> upm.Type:
+        if isinstance(vtype, BoolType):
+            return self.tm.BoolType()
+        if isinstance(vtype, IntType):
+            return self.tm.IntType(vtype.lower, vtype.upper)
+        if isinstance(vtype, RealType):
+            return self.tm.RealType(vtype.lower, vtype.upper)
+        if vtype.name not in self.user_types:
+            raise Refused(span or vtype.span, f"unknown type '{vtype.name}'")
+        return self.user_types[vtype.name]
+
+    def domain(self, vtype: ValueType) -> list[FNode] | None:
+        """Every value of a type when there are finitely (and few enough) many, else None."""
+        if isinstance(vtype, ObjectType):
+            decls = self.table.objects_of(vtype.name)
+            return [
+                self.em.ObjectExp(self.objects[o.name]) for o in decls if o.name in self.objects
+            ]
+        if isinstance(vtype, BoolType):
+            return [self.em.TRUE(), self.em.FALSE()]
+        bounded = isinstance(vtype, IntType) and None not in (vtype.lower, vtype.upper)
+        if bounded and isinstance(vtype, IntType) and vtype.lower is not None:
+            assert vtype.upper is not None
+            if vtype.upper - vtype.lower < MAX_EXPANSION:
+                return [self.em.Int(i) for i in range(vtype.lower, vtype.upper + 1)]
+        return None
+
+    def groundings(
+        self, params: Sequence[Param], subst: Subst
+    ) -> Iterator[dict[str, FNode]] | None:
+        """Every substitution of ``params`` by values (None when a domain is infinite/too big)."""
+        domains: list[list[FNode]] = []
+        size = 1
+        for param in params:
+            values = self.domain(param.type)
+            if values is None:
+                return None
+            size *= max(len(values), 1)
+            if size > MAX_EXPANSION:
+                return None
+            domains.append(values)
+
+        def generate() -> Iterator[dict[str, FNode]]:
+            for combo in itertools.product(*domains):
+                extended = dict(subst)
+                extended.update({p.name: v for p, v in zip(params, combo, strict=True)})
+                yield extended
+
+        return generate()
+
+    # -- values ---------------------------------------------------------------
+
+    def value(
+        self,
+        expr: Expr,
+        context: Context,
+        subst: Subst,
+        time: TimeBuilder | None = None,
+    ) -> FNode:
+        """The FNode of ``expr``; ``time`` builds timepoints (None: timepoints are refused)."""
+        em = self.em
+        if isinstance(expr, Lit):
+            if expr.kind == "bool":
+                return em.Bool(bool(expr.value))
+            if expr.kind == "int":
+                return em.Int(int(expr.value))
+            return em.Real(Fraction(expr.value))
+        if isinstance(expr, Wildcard):
+            raise Refused(expr.span, "a wildcard '*' is only allowed in a value assignment")
+        if isinstance(expr, Ref):
+            return self._ref(expr, context, subst, time)
+        if isinstance(expr, Quant):
+            return self._quant(expr, context, subst, time)
+        if isinstance(expr, Op):
+            return self._op(expr, context, subst, time)
+        raise Refused(span_of(expr), f"cannot convert {expr!r}")  # pragma: no cover
+
+    def _ref(self, ref: Ref, context: Context, subst: Subst, time: TimeBuilder | None) -> FNode:
+        if not ref.args and ref.name in subst:
+            return subst[ref.name]
+        symbol = context.resolve(ref)
+        if symbol is None:
+            raise Refused(ref.span, f"unknown name '{ref.name}'")
+        if symbol.kind == "object":
+            return self.em.ObjectExp(self.objects[symbol.name])
+        if symbol.kind in ("fluent", "constant"):
+            fluent = self.fluents.get(symbol.name)
+            if fluent is None:
+                raise Refused(ref.span, f"unknown state variable '{ref.name}'")
+            args = [self.value(a, context, subst, time) for a in ref.args]
+            if len(args) != fluent.arity:
+                raise Refused(
+                    ref.span,
+                    f"'{ref.name}' takes {fluent.arity} argument(s), got {len(args)}",
+                )
+            return self.em.FluentExp(fluent, args)
+        if symbol.kind in ("timepoint", "duration"):
+            raise Refused(
+                ref.span,
+                f"the timepoint '{ref.name}' may only appear in a temporal constraint or an "
+                "interval",
+            )
+        raise Refused(ref.span, f"'{ref.name}' is not bound here")
+
+    def _quant(
+        self, quant: Quant, context: Context, subst: Subst, time: TimeBuilder | None
+    ) -> FNode:
+        inner = context.bind(quant.params)
+        # names bound by the quantifier shadow outer substitutions
+        outer = {k: v for k, v in subst.items() if k not in {p.name for p in quant.params}}
+        combine = self.em.And if quant.quantifier == "forall" else self.em.Or
+        grounded = self.groundings(quant.params, outer)
+        if grounded is not None:
+            parts = [
+                combine(*[self.value(e, inner, g, time) for e in quant.body]) for g in grounded
+            ]
+            if quant.quantifier == "forall":
+                return self.em.And(*parts)
+            return self.em.Or(*parts)
+        variables = [
+            upm.Variable(p.name, self.up_type(p.type, p.span), self.env) for p in quant.params
+        ]
+        bound = dict(outer)
+        bound.update({v.name: self.em.VariableExp(v) for v in variables})
+        body = combine(*[self.value(e, inner, bound, time) for e in quant.body])
+        if quant.quantifier == "forall":
+            return self.em.Forall(body, *variables)
+        return self.em.Exists(body, *variables)
+
+    def _op(self, expr: Op, context: Context, subst: Subst, time: TimeBuilder | None) -> FNode:
+        em = self.em
+        op = expr.op
+        if op in ("==", "!=", "<", "<=", ">", ">=") and any(
+            mentions_time(a, context) for a in expr.args
+        ):
+            if time is None:
+                raise Refused(
+                    expr.span,
+                    "timepoints may only be compared in a constraint of the chronicle",
+                )
+            return self.time_comparison(expr, context, time)
+
+        def arg(i: int) -> FNode:
+            return self.value(expr.args[i], context, subst, time)
+
+        if op == "not":
+            return em.Not(arg(0))
+        if op == "and":
+            return em.And(arg(0), arg(1))
+        if op == "or":
+            return em.Or(arg(0), arg(1))
+        if op == "implies":
+            return em.Or(em.Not(arg(0)), arg(1))
+        if op == "xor":
+            a, b = arg(0), arg(1)
+            return em.Or(em.And(a, em.Not(b)), em.And(em.Not(a), b))
+        if op in ("==", "!="):
+            a, b = arg(0), arg(1)
+            if a.type.is_bool_type() and b.type.is_bool_type():
+                same = em.Or(em.And(a, b), em.And(em.Not(a), em.Not(b)))
+            else:
+                same = em.Equals(a, b)
+            return same if op == "==" else em.Not(same)
+        if op == "<":
+            return em.LT(arg(0), arg(1))
+        if op == "<=":
+            return em.LE(arg(0), arg(1))
+        if op == ">":
+            return em.GT(arg(0), arg(1))
+        if op == ">=":
+            return em.GE(arg(0), arg(1))
+        if op == "+":
+            return em.Plus(arg(0), arg(1))
+        if op == "-":
+            return em.Minus(arg(0), arg(1))
+        if op == "*":
+            return em.Times(arg(0), arg(1))
+        if op == "/":
+            return em.Div(arg(0), arg(1))
+        if op == "neg":
+            return em.Times(em.Int(-1), arg(0))
+        raise Refused(expr.span, f"unknown operator '{op}'")  # pragma: no cover
+
+    def time_comparison(self, expr: Op, context: Context, time: TimeBuilder) -> FNode:
+        try:
+            cmp: TimeComparison = comparison(expr, context)
+        except TimeError as err:
+            raise Refused(err.span or expr.span, err.message, err.hint) from err
+        left, right = time(cmp.left, expr.span), time(cmp.right, expr.span)
+        if cmp.op == "<":
+            node = self.em.LT(left, right)
+        elif cmp.op == "<=":
+            node = self.em.LE(left, right)
+        else:
+            node = self.em.Equals(left, right)
+        return self.em.Not(node) if cmp.negated else node
+
+    # -- analysis ---------------------------------------------------------------
+
+    def fluent_reads(self, node: FNode) -> list[FNode]:
+        """The fluent expressions read by ``node`` (including inside arguments)."""
+        found: list[FNode] = []
+        seen: set[FNode] = set()
+        stack = [node]
+        while stack:
+            current = stack.pop()
+            if current in seen:
+                continue
+            seen.add(current)
+            if current.is_fluent_exp():
+                found.append(current)
+            stack.extend(current.args)
+        return found
+
+    def reads_dynamic(self, node: FNode, static: set[str]) -> bool:
+        """Does ``node`` read a fluent that is not static (a user constant)?"""
+        return any(f.fluent().name not in static for f in self.fluent_reads(node))
+
+    def free_variables(self, node: FNode) -> list[upm.Variable]:
+        return sorted(self.env.free_vars_oracle.get_free_variables(node), key=lambda v: v.name)

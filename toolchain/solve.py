@@ -1,0 +1,591 @@
+"""Solving with Aries through up-aries: modes, bounds, crash handling, plans back in our terms.
+
+:func:`solve` converts a model (or takes a :class:`~toolchain.convert.Conversion`), runs Aries
+and returns a :class:`SolveResult` whose plan is plain data (timed actions with the user's
+chronicle names and arguments, plus the task/method decomposition tree).
+
+Modes
+-----
+``first``
+    Aries's first plan (``OneshotPlanner(name="aries")``).
+``optimal``
+    ``aries-opt``. With a depth bound ``D`` it is run at exactly that depth
+    (``min_depth = max_depth = D``) and a plan is *optimal within depth D* (up-aries 0.5
+    loses the plan found at a shallower depth when a deeper iteration finds nothing better,
+    so the iterative deepening is not used). Without a bound it deepens until the timeout and
+    never proves optimality on a recursive hierarchy: the best plan comes back, not proven.
+``anytime``
+    ``AnytimePlanner(name="aries")``: improving plans until the timeout; the best is kept.
+
+Exit codes (for the CLI): :data:`EXIT_UNSOLVABLE`, :data:`EXIT_TIMEOUT`, :data:`EXIT_CRASH`,
+:data:`EXIT_ENGINE_ERROR`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import IO, Any, Literal
+
+from toolchain.chronicles.model import Chronicle, Model
+from toolchain.convert import Conversion, ReverseMap, convert
+from toolchain.diagnostics import Diagnostic, HanmlError
+
+EXIT_UNSOLVABLE = 4
+"""No plan exists (or none within the depth bound)."""
+EXIT_TIMEOUT = 5
+"""The time limit passed before any plan was found."""
+EXIT_CRASH = 6
+"""The Aries process died (a panic): the message quotes its log."""
+EXIT_ENGINE_ERROR = 7
+"""Aries answered with an error (e.g. a construct it does not support)."""
+
+DEFAULT_TIMEOUT = 30.0
+"""Seconds, for the default anytime mode."""
+
+WATCHDOG_GRACE = 5.0
+"""Aries does not always stop at its time limit (a deep ``aries-opt`` encoding was measured
+running 80 s on a 20 s limit): its process is killed this long (plus 10%) after it."""
+
+EXECUTABLE_ENV = "HANML_ARIES_EXECUTABLE"
+"""An Aries executable to use instead of the one shipped with up-aries (fault injection)."""
+
+ARIES_ENV = {"ARIES_PLANNING_PREPRO_STATE_VARS": "false"}
+"""Set in the Aries process: the state-variable preprocessing crashes on static predicates
+over two objects (e.g. ``path(Location, Location)``)."""
+
+Mode = Literal["first", "optimal", "anytime"]
+Status = Literal["optimal", "solved", "unsolvable", "timeout"]
+
+
+# ------------------------------------------------------------------------- plain plan
+
+
+@dataclass(frozen=True)
+class TimedAction:
+    """One action of the plan, as the user wrote it."""
+
+    id: str
+    start: Fraction
+    duration: Fraction
+    name: str
+    arguments: tuple[str, ...]
+    chronicle: Chronicle | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def end(self) -> Fraction:
+        return self.start + self.duration
+
+    def __str__(self) -> str:
+        return (
+            f"{_fmt(self.start)}: {self.name}({', '.join(self.arguments)}) [{_fmt(self.duration)}]"
+        )
+
+
+@dataclass(frozen=True)
+class DecompositionNode:
+    """A subtask of the decomposition: a task refined by a method, or an action.
+
+    ``id`` is the path of labels from the initial task network (``g1/s2/s1``); ``action`` is
+    the :class:`TimedAction` id of a leaf.
+    """
+
+    id: str
+    label: str
+    task: str
+    arguments: tuple[str, ...]
+    method: str | None = None
+    method_arguments: tuple[str, ...] = ()
+    children: tuple[DecompositionNode, ...] = ()
+    action: str | None = None
+
+    def walk(self) -> Iterator[DecompositionNode]:
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+
+@dataclass(frozen=True)
+class Plan:
+    actions: tuple[TimedAction, ...]
+    decomposition: tuple[DecompositionNode, ...] = ()
+
+    @property
+    def makespan(self) -> Fraction:
+        return max((a.end for a in self.actions), default=Fraction(0))
+
+    def __str__(self) -> str:
+        return "\n".join(str(a) for a in self.actions)
+
+
+@dataclass
+class SolveResult:
+    """What a solve gave. ``depth`` is the bound within which optimality was proven (None:
+    globally, when ``proven_optimal``), or the bound used."""
+
+    status: Status
+    mode: Mode
+    plan: Plan | None
+    makespan: Fraction | None
+    proven_optimal: bool
+    depth: int | None
+    elapsed: float
+    log_path: Path
+    timed_out: bool = False
+    improvements: list[tuple[Fraction, float]] = field(default_factory=list)
+    engine_status: str = ""
+
+    @property
+    def exit_code(self) -> int:
+        if self.plan is not None:
+            return 0
+        return EXIT_UNSOLVABLE if self.status == "unsolvable" else EXIT_TIMEOUT
+
+    @property
+    def message(self) -> str:
+        depth = f" within depth {self.depth}" if self.depth is not None else ""
+        if self.status == "optimal":
+            return f"optimal{depth} (makespan {_fmt(self.makespan)})"
+        if self.status == "solved":
+            why = "time limit reached" if self.timed_out else "optimality not proven"
+            return f"plan found, {why} (makespan {_fmt(self.makespan)})"
+        if self.status == "unsolvable":
+            return f"no plan exists{depth}" if depth else "no plan exists"
+        return f"no plan found within the time limit ({self.elapsed:.1f}s)"
+
+    def raise_for_status(self) -> SolveResult:
+        """Self when there is a plan, else a HanmlError with the status's exit code."""
+        if self.plan is None:
+            hint = (
+                "raise the depth bound (--max-depth)"
+                if self.status == "unsolvable" and self.depth is not None
+                else "raise the time limit (--timeout)"
+                if self.status == "timeout"
+                else None
+            )
+            raise HanmlError([Diagnostic(None, self.message, hint)], exit_code=self.exit_code)
+        return self
+
+
+def _fmt(value: Fraction | None) -> str:
+    if value is None:
+        return "?"
+    if value.denominator == 1:
+        return str(value.numerator)
+    return f"{float(value):g}"
+
+
+# ---------------------------------------------------------------------------- solving
+
+
+@contextlib.contextmanager
+def _aries_environment() -> Iterator[None]:
+    """The environment variables the Aries process needs, for the time of the call."""
+    saved = {k: os.environ.get(k) for k in ARIES_ENV}
+    os.environ.update(ARIES_ENV)
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def _factory(conversion: Conversion) -> Any:
+    env = conversion.problem.environment
+    env.credits_stream = None
+    if "aries-opt" not in env.factory.engines:
+        env.factory.add_engine("aries-opt", "up_aries", "AriesOpt")
+    return env.factory
+
+
+def solve(
+    problem: Model | Conversion,
+    *,
+    mode: Mode = "anytime",
+    timeout: float | None = DEFAULT_TIMEOUT,
+    max_depth: int | None = None,
+    min_depth: int | None = None,
+    on_plan: Callable[[Fraction, float], None] | None = None,
+    log_path: str | Path | None = None,
+    executable: str | Path | None = None,
+) -> SolveResult:
+    """Solve with Aries.
+
+    ``timeout`` is wall-clock seconds given to Aries (None: no limit — only sensible with a
+    depth bound). ``on_plan(makespan, elapsed)`` is called for every improving plan.
+    ``log_path`` keeps Aries's output (default: a fresh ``hanml-aries-*.log`` in the temp
+    dir). ``executable`` (or ``$HANML_ARIES_EXECUTABLE``) replaces the Aries binary.
+
+    Raises HanmlError(exit_code=EXIT_CRASH) when Aries dies, EXIT_ENGINE_ERROR when it
+    answers with an error; unsolvable and timeout come back as a result (see
+    :meth:`SolveResult.raise_for_status`).
+    """
+    conversion = problem if isinstance(problem, Conversion) else convert(problem)
+    if mode not in ("first", "optimal", "anytime"):
+        raise HanmlError(f"unknown solving mode '{mode}' (first, optimal or anytime)")
+    if log_path is None:
+        handle, name = tempfile.mkstemp(prefix="hanml-aries-", suffix=".log")
+        os.close(handle)
+        log = Path(name)
+    else:
+        log = Path(log_path)
+        log.parent.mkdir(parents=True, exist_ok=True)
+    params: dict[str, Any] = {}
+    exe = executable or os.environ.get(EXECUTABLE_ENV)
+    if exe:
+        params["executable"] = str(exe)
+    depth: int | None = None
+    if max_depth is not None:
+        depth = max_depth
+        params["max_depth"] = max_depth
+        if mode == "optimal":
+            params["min_depth"] = max_depth  # see the module docstring
+    if min_depth is not None and "min_depth" not in params:
+        params["min_depth"] = min_depth
+    run = _Run(conversion, mode, timeout, depth, on_plan, log)
+    started = time.monotonic()
+    watchdog = _Watchdog(None if timeout is None else timeout * 1.1 + WATCHDOG_GRACE)
+    try:
+        with (
+            open(log, "w", encoding="utf-8") as stream,
+            _aries_environment(),
+            watchdog,
+        ):
+            run.stream = stream
+            run.started = started
+            if mode == "anytime":
+                run.anytime(params)
+            else:
+                run.oneshot(params)
+    except HanmlError:
+        raise
+    except Exception as err:  # gRPC errors, UP errors: the engine failed
+        if not watchdog.fired:
+            raise _engine_failure(
+                err, log, started_at=time.time() - (time.monotonic() - started)
+            ) from err
+        run.final_status = "TIMEOUT"
+    return run.result(time.monotonic() - started)
+
+
+class _Watchdog:
+    """Kills the Aries processes started inside it when they outlive ``limit`` seconds.
+
+    up-aries keeps the process in ``up_aries.solver._Server``; its ``__init__`` is wrapped
+    for the time of the call to record it.
+    """
+
+    def __init__(self, limit: float | None) -> None:
+        self.limit = limit
+        self.fired = False
+        self.servers: list[Any] = []
+        self._timer: threading.Timer | None = None
+        self._original: Any = None
+
+    def __enter__(self) -> _Watchdog:
+        from up_aries import solver as aries_solver
+
+        self._original = original = aries_solver._Server.__init__
+        servers = self.servers
+
+        def recording_init(server: Any, *args: Any, **kwargs: Any) -> None:
+            try:
+                original(server, *args, **kwargs)
+            finally:
+                servers.append(server)
+
+        aries_solver._Server.__init__ = recording_init
+        if self.limit is not None:
+            self._timer = threading.Timer(self.limit, self._kill)
+            self._timer.daemon = True
+            self._timer.start()
+        return self
+
+    def _kill(self) -> None:
+        for server in self.servers:
+            process = getattr(server, "_process", None)
+            if process is not None and process.poll() is None:
+                self.fired = True
+                process.kill()
+
+    def __exit__(self, *exc: object) -> None:
+        from up_aries import solver as aries_solver
+
+        if self._timer is not None:
+            self._timer.cancel()
+        aries_solver._Server.__init__ = self._original
+        for server in self.servers:  # never leave an Aries process behind
+            process = getattr(server, "_process", None)
+            if process is not None and process.poll() is None:
+                process.kill()
+                with contextlib.suppress(Exception):
+                    process.wait(timeout=5)
+
+
+@dataclass
+class _Run:
+    conversion: Conversion
+    mode: Mode
+    timeout: float | None
+    depth: int | None
+    on_plan: Callable[[Fraction, float], None] | None
+    log: Path
+    stream: IO[str] | None = None
+    started: float = 0.0
+    best: Plan | None = None
+    best_makespan: Fraction | None = None
+    final_status: str = ""
+    improvements: list[tuple[Fraction, float]] = field(default_factory=list)
+
+    def _offer(self, up_result: Any) -> None:
+        if up_result.plan is None:
+            return
+        plan = lift_plan(up_result.plan, self.conversion.reverse)
+        makespan = plan.makespan
+        if self.best_makespan is None or makespan < self.best_makespan:
+            self.best, self.best_makespan = plan, makespan
+            elapsed = time.monotonic() - self.started
+            self.improvements.append((makespan, elapsed))
+            if self.on_plan is not None:
+                self.on_plan(makespan, elapsed)
+
+    def oneshot(self, params: dict[str, Any]) -> None:
+        factory = _factory(self.conversion)
+        name = "aries-opt" if self.mode == "optimal" else "aries"
+        with factory.OneshotPlanner(name=name, params=params) as planner:
+            planner.skip_checks = True  # Aries reads temporal task networks UP calls unsupported
+            result = planner.solve(
+                self.conversion.problem, timeout=self.timeout, output_stream=self.stream
+            )
+        self.final_status = result.status.name
+        self._offer(result)
+        _check_engine_error(result, self.log)
+
+    def anytime(self, params: dict[str, Any]) -> None:
+        factory = _factory(self.conversion)
+        with factory.AnytimePlanner(name="aries", params=params) as planner:
+            planner.skip_checks = True
+            for result in planner.get_solutions(
+                self.conversion.problem, timeout=self.timeout, output_stream=self.stream
+            ):
+                self.final_status = result.status.name
+                self._offer(result)
+                _check_engine_error(result, self.log)
+
+    def result(self, elapsed: float) -> SolveResult:
+        final = self.final_status
+        proven = final == "SOLVED_OPTIMALLY" or (
+            self.mode == "optimal" and self.depth is not None and final == "SOLVED_SATISFICING"
+        )
+        timed_out = final == "TIMEOUT"
+        status: Status
+        if self.best is not None:
+            status = "optimal" if proven else "solved"
+        elif final.startswith("UNSOLVABLE"):
+            status = "unsolvable"
+        else:
+            status = "timeout"
+        depth = self.depth
+        if status == "optimal" and final == "SOLVED_OPTIMALLY":
+            depth = None  # globally optimal
+        return SolveResult(
+            status=status,
+            mode=self.mode,
+            plan=self.best,
+            makespan=self.best_makespan,
+            proven_optimal=status == "optimal",
+            depth=depth,
+            elapsed=elapsed,
+            log_path=self.log,
+            timed_out=timed_out,
+            improvements=list(self.improvements),
+            engine_status=final,
+        )
+
+
+# ------------------------------------------------------------------------- failures
+
+_PANIC = re.compile(r"panicked at|^Error:|^error:", re.IGNORECASE)
+
+
+def panic_lines(text: str) -> list[str]:
+    """The panic (or error) lines of an Aries log, with the message line after a panic."""
+    lines = text.splitlines()
+    for index, line in enumerate(lines):
+        if "panicked at" in line:
+            out = [line.strip()]
+            if index + 1 < len(lines) and lines[index + 1].strip():
+                out.append(lines[index + 1].strip())
+            return out
+    errors = [line.strip() for line in lines if _PANIC.search(line.strip())]
+    return errors[:3]
+
+
+def _aries_logs(since: float) -> list[Path]:
+    """Logs up-aries writes itself (``aries-PORT.*`` in the temp dir) since ``since``."""
+    found = []
+    for path in Path(tempfile.gettempdir()).glob("aries-*.*"):
+        with contextlib.suppress(OSError):
+            if path.stat().st_mtime >= since:
+                found.append(path)
+    return sorted(found, key=lambda p: p.stat().st_mtime)
+
+
+def _engine_failure(err: Exception, log: Path, started_at: float = 0.0) -> HanmlError:
+    try:
+        text = log.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        text = ""
+    panic = panic_lines(text)
+    if not panic:
+        for other in reversed(_aries_logs(started_at)):
+            with contextlib.suppress(OSError):
+                panic = panic_lines(other.read_text(encoding="utf-8", errors="replace"))
+            if panic:
+                log = other
+                break
+    detail = _error_detail(err)
+    if panic:
+        quoted = " / ".join(panic)
+        return HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"Aries crashed: {quoted}",
+                    f"the full log is in {log}",
+                )
+            ],
+            exit_code=EXIT_CRASH,
+        )
+    crashed = "socket closed" in detail.lower() or "failed to connect" in detail.lower()
+    if crashed or "unavailable" in detail.lower():
+        tail = [line for line in text.splitlines() if line.strip()][-3:]
+        last = f"; last log lines: {' / '.join(tail)}" if tail else ""
+        return HanmlError(
+            [Diagnostic(None, f"Aries crashed ({detail}){last}", f"the full log is in {log}")],
+            exit_code=EXIT_CRASH,
+        )
+    return HanmlError(
+        [Diagnostic(None, f"Aries failed: {detail}", f"the full log is in {log}")],
+        exit_code=EXIT_ENGINE_ERROR,
+    )
+
+
+def _error_detail(err: Exception) -> str:
+    details = getattr(err, "details", None)
+    if callable(details):
+        with contextlib.suppress(Exception):
+            text = details()
+            if text:
+                return str(text)
+    return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+
+
+def _check_engine_error(result: Any, log: Path) -> None:
+    """Aries reports an internal error (e.g. an unsupported construct) as INTERNAL_ERROR."""
+    if result.status.name not in ("INTERNAL_ERROR", "UNSUPPORTED_PROBLEM"):
+        return
+    messages = [str(m.message) for m in (result.log_messages or [])]
+    text = "; ".join(messages) or result.status.name
+    raise HanmlError(
+        [Diagnostic(None, f"Aries could not solve the problem: {text}", f"log: {log}")],
+        exit_code=EXIT_ENGINE_ERROR,
+    )
+
+
+# ----------------------------------------------------------------------- plan lifting
+
+
+def lift_plan(up_plan: Any, reverse: ReverseMap) -> Plan:
+    """A UP plan (time-triggered, or hierarchical) in the user's terms."""
+    hierarchical = hasattr(up_plan, "action_plan") and hasattr(up_plan, "decomposition")
+    timed = up_plan.action_plan if hierarchical else up_plan
+    ids: dict[int, str] = {}
+    actions: list[TimedAction] = []
+    entries = sorted(
+        timed.timed_actions, key=lambda e: (Fraction(e[0]), e[1].action.name, str(e[1]))
+    )
+    for start, instance, duration in entries:
+        origin = reverse.action(instance.action.name)
+        if origin is not None and origin.hidden:
+            continue
+        args = tuple(reverse.object(str(p)) for p in instance.actual_parameters)
+        name = origin.name if origin is not None else instance.action.name
+        arity = origin.arity if origin is not None else len(args)
+        action_id = f"a{len(actions) + 1}"
+        ids[id(instance)] = action_id
+        actions.append(
+            TimedAction(
+                action_id,
+                Fraction(start),
+                Fraction(duration if duration is not None else 0),
+                name,
+                args[:arity],
+                origin.chronicle if origin is not None else None,
+            )
+        )
+    roots: tuple[DecompositionNode, ...] = ()
+    if hierarchical:
+        roots = tuple(_nodes(up_plan.decomposition, reverse, ids, ""))
+    return Plan(tuple(actions), roots)
+
+
+def _nodes(
+    decomposition: Any, reverse: ReverseMap, ids: dict[int, str], prefix: str
+) -> Iterator[DecompositionNode]:
+    for ident, element in decomposition.subtasks.items():
+        label = reverse.label(str(ident))
+        path = f"{prefix}/{label}" if prefix else label
+        if hasattr(element, "method"):  # a MethodInstance
+            origin = reverse.method(element.method.name)
+            args = tuple(reverse.object(str(p)) for p in element.parameters)
+            children = tuple(_nodes(element.decomposition, reverse, ids, path))
+            task = element.method.achieved_task
+            task_name = reverse.tasks.get(task.task.name, task.task.name)
+            task_args = _task_arguments(element, reverse)
+            if origin is not None and origin.hidden:
+                # a variant wrapper: the chosen variant stands for the user's action
+                for child in children:
+                    yield DecompositionNode(
+                        path, label, task_name, task_args, children=(), action=child.action
+                    )
+                continue
+            yield DecompositionNode(
+                path,
+                label,
+                task_name,
+                task_args,
+                origin.name if origin is not None else element.method.name,
+                args[: origin.arity] if origin is not None else args,
+                children,
+            )
+        else:  # an ActionInstance
+            action_origin = reverse.action(element.action.name)
+            if action_origin is not None and action_origin.hidden:
+                continue
+            args = tuple(reverse.object(str(p)) for p in element.actual_parameters)
+            name = action_origin.name if action_origin is not None else element.action.name
+            arity = action_origin.arity if action_origin is not None else len(args)
+            yield DecompositionNode(path, label, name, args[:arity], action=ids.get(id(element)))
+
+
+def _task_arguments(method_instance: Any, reverse: ReverseMap) -> tuple[str, ...]:
+    """The achieved task's arguments, read through the method's parameter binding."""
+    method = method_instance.method
+    binding = dict(zip(method.parameters, method_instance.parameters, strict=False))
+    out = []
+    for param in method.achieved_task.parameters:
+        value = binding.get(param)
+        out.append(reverse.object(str(value)) if value is not None else param.name)
+    return tuple(out)
