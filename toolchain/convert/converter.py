@@ -778,7 +778,9 @@ class Converter:
             node = self.exprs.value(cond.expr, context, subst)
             when.append((cond_time, node))
             guards.extend((cond_time, lock) for lock in self._locks_for(node))
-        group = spec.group(tuple(when), span)
+        first = effect.when[0] if effect.when else None
+        where = (first.interval.span or first.span) if first is not None else None
+        group = spec.group(tuple(when), where or span)
         kind: EffectKind = {":=": "assign", ":+=": "increase", ":-=": "decrease"}[effect.op]  # type: ignore[assignment]
         t_start = timing(start, effect.interval.span or span)
         lock = self._lock_of_target(target)
