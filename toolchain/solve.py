@@ -498,10 +498,22 @@ def _check_engine_error(result: Any, log: Path) -> None:
         return
     messages = [str(m.message) for m in (result.log_messages or [])]
     text = "; ".join(messages) or result.status.name
+    hint = f"log: {log}"
+    for needle, advice in _ENGINE_ADVICE:
+        if needle in text:
+            hint = f"{advice}; log: {log}"
+            break
     raise HanmlError(
-        [Diagnostic(None, f"Aries could not solve the problem: {text}", f"log: {log}")],
+        [Diagnostic(None, f"Aries could not solve the problem: {text}", hint)],
         exit_code=EXIT_ENGINE_ERROR,
     )
+
+
+_ENGINE_ADVICE = (
+    ("Real", "Aries does not support real numbers ('float'/'rational'): use integers"),
+    ("Not a symbol", "Aries does not support integer parameters of state variables"),
+    ("Unsupported", "Aries does not support this construct"),
+)
 
 
 # ----------------------------------------------------------------------- plan lifting
