@@ -250,6 +250,16 @@ def test_conditional_effects_are_split_into_variants() -> None:
     assert all(c.reverse.actions[n].role == "variant" for n in names)
 
 
+def test_a_guard_on_a_locked_fluent_is_locked_in_every_variant() -> None:
+    c = conv(
+        HEADER + "fluent boolean x;\n"
+        "action fly(UAV a, Location t) { duration := 2; [start, end] loc(a) := t; };\n"
+        "action a(UAV v) { duration := 1; when [start] loc(v) == L1 { [end] x := true; }; };\n"
+    )
+    for name in ("a_v0", "a_v1"):
+        assert "(not in_transition_loc(v))" in conditions(c.problem.action(name))["[start]"]
+
+
 def test_variants_of_a_subtask_action_are_wrapped_in_a_task() -> None:
     c = conv(
         HEADER + "fluent boolean lit; fluent boolean photo;\n"

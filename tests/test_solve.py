@@ -233,6 +233,16 @@ def test_a_crash_while_solving_quotes_the_panic(tmp_path: Path) -> None:
     assert info.value.diagnostics[0].hint is not None and "log" in info.value.diagnostics[0].hint
 
 
+def test_a_real_aries_panic_is_reported() -> None:
+    # up-aries 0.5 panics on a numeric condition over an interval
+    with pytest.raises(HanmlError) as info:
+        solve(load("numeric_crash"), mode="first", timeout=10)
+    assert info.value.exit_code == EXIT_CRASH
+    message = info.value.diagnostics[0].message
+    assert message.startswith("Aries crashed: thread")
+    assert "Only instantaneous numerical conditions are supported" in message
+
+
 def test_the_aries_process_gets_its_environment(tmp_path: Path) -> None:
     exe = fake_executable(
         tmp_path,

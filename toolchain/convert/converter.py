@@ -777,7 +777,8 @@ class Converter:
             cond_time = self._time_of(cond.interval, cs, ce, timing, cond.span)
             node = self.exprs.value(cond.expr, context, subst)
             when.append((cond_time, node))
-            guards.extend((cond_time, lock) for lock in self._locks_for(node))
+            # the guard is read in every variant (held or negated): its locks always apply
+            spec.conditions.extend((cond_time, lock) for lock in self._locks_for(node))
         first = effect.when[0] if effect.when else None
         where = (first.interval.span or first.span) if first is not None else None
         group = spec.group(tuple(when), where or span)
