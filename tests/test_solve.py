@@ -87,6 +87,8 @@ def test_first_plan_of_a_recursive_hierarchy() -> None:
     (root,) = result.plan.decomposition
     assert (root.id, root.task, root.arguments) == ("g1", "goto", ("u", "L4"))
     assert root.method == "goto_step"
+    assert [(c.label, c.task) for c in root.children] == [("s1", "fly"), ("s2", "goto")]
+    assert root.children[1].id == "g1/s2"
     leaves = [n for n in root.walk() if n.action is not None]
     ids = {a.id for a in result.plan.actions}
     assert {n.action for n in leaves} == ids  # every action hangs in the tree
@@ -141,11 +143,10 @@ def test_delays_timepoints_method_effects_variants_and_deadlines() -> None:
     assert by_name["shoot"].start >= by_name["fly"].end + 5
     assert by_name["light"].end <= by_name["shoot"].start
     assert by_name["shoot"].end <= 40
-    roots = {n.id: n for n in result.plan.decomposition}
-    assert set(roots) == {"g1", "g2"}
-    survey = roots["g1"]
+    assert [n.id for n in result.plan.decomposition] == ["g1", "g2"]  # in source order
+    survey = result.plan.decomposition[0]
     # the variant wrapper is hidden: shoot is a leaf of survey_m, as written
-    assert sorted((c.label, c.task) for c in survey.children) == [("s1", "fly"), ("s2", "shoot")]
+    assert [(c.label, c.task) for c in survey.children] == [("s1", "fly"), ("s2", "shoot")]
     assert all(c.action is not None for c in survey.children)
 
 

@@ -29,7 +29,7 @@ import re
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -549,20 +549,31 @@ def lift_plan(up_plan: Any, reverse: ReverseMap) -> Plan:
         )
     roots: tuple[DecompositionNode, ...] = ()
     if hierarchical:
-        roots = tuple(_nodes(up_plan.decomposition, reverse, ids, ""))
+        roots = tuple(_nodes(up_plan.decomposition, reverse, ids, "", reverse.initial_labels))
     return Plan(tuple(actions), roots)
 
 
+def _in_order(items: Any, order: Sequence[str]) -> list[tuple[Any, Any]]:
+    """Subtasks in the order the user wrote them (unknown labels last)."""
+    rank = {label: index for index, label in enumerate(order)}
+    return sorted(items, key=lambda item: rank.get(str(item[0]), len(rank)))
+
+
 def _nodes(
-    decomposition: Any, reverse: ReverseMap, ids: dict[int, str], prefix: str
+    decomposition: Any,
+    reverse: ReverseMap,
+    ids: dict[int, str],
+    prefix: str,
+    order: Sequence[str] = (),
 ) -> Iterator[DecompositionNode]:
-    for ident, element in decomposition.subtasks.items():
+    for ident, element in _in_order(decomposition.subtasks.items(), order):
         label = reverse.label(str(ident))
         path = f"{prefix}/{label}" if prefix else label
         if hasattr(element, "method"):  # a MethodInstance
             origin = reverse.method(element.method.name)
             args = tuple(reverse.object(str(p)) for p in element.parameters)
-            children = tuple(_nodes(element.decomposition, reverse, ids, path))
+            labels = [s.label for s in origin.chronicle.subtasks if s.label] if origin else []
+            children = tuple(_nodes(element.decomposition, reverse, ids, path, labels))
             task = element.method.achieved_task
             task_name = reverse.tasks.get(task.task.name, task.task.name)
             task_args = _task_arguments(element, reverse)

@@ -977,6 +977,7 @@ class Converter:
         context = self.table.context(init)
         for effect in init.effects:
             self._guard("an initial effect", effect.span, self._initial_effect, effect, context)
+        self.reverse.initial_labels = tuple(s.label for s in init.subtasks if s.label)
         if self.hierarchical:
             network = _Network(self, init, context, None, initial=True)
             self._guard("the initial task network", init.span, network.build)

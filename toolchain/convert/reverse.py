@@ -82,6 +82,8 @@ class ReverseMap:
     """UP fluent name → the user's state variable, None for a converter-made fluent."""
     subtasks: dict[str, str] = field(default_factory=dict)
     """UP subtask identifier → the user's label, for labels that had to be renamed."""
+    initial_labels: tuple[str, ...] = ()
+    """The labels of the initial chronicle's subtasks, in source order."""
 
     def action(self, up_name: str) -> ActionOrigin | None:
         return self.actions.get(up_name)
