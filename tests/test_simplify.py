@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 from fractions import Fraction as F
 
-from toolchain.plan import Plan, PlannedAction, plan_from_json, plan_to_json
+from toolchain.plan import DecompositionNode, Plan, TimedAction, plan_from_json, plan_to_json
 from toolchain.present import clock, json_text, text, to_json
 from toolchain.simplify import simplify
 
 
-def act(i: int, name: str, args: str, start: float, end: float) -> PlannedAction:
-    return PlannedAction(f"a{i}", name, tuple(args.split()), F(str(start)), F(str(end)))
+def act(i: int, name: str, args: str, start: float, end: float) -> TimedAction:
+    begin = F(str(start))
+    return TimedAction(f"a{i}", begin, F(str(end)) - begin, name, tuple(args.split()))
 
 
 def texts(plan: Plan) -> dict[str, list[str]]:
@@ -175,15 +176,18 @@ def test_json_schema() -> None:
 
 
 def test_plan_json_round_trip_keeps_the_decomposition() -> None:
-    from toolchain.plan import Refinement
-
-    plan = Plan(
-        (act(1, "fly", "uav1 L1 L5", 0, 4),),
-        (
-            Refinement(
-                "t1", "goto", ("uav1", "L5"), "goto_once_fly", ("uav1", "L1", "L5", "L5"), ("a1",)
-            ),
-        ),
-        ("t1",),
+    leaf = DecompositionNode("g1/s1/s1", "s1", "fly", ("uav1", "L1", "L5"), action="a1")
+    once = DecompositionNode(
+        "g1/s1",
+        "s1",
+        "goto_once",
+        ("uav1", "L5"),
+        "goto_once_fly",
+        ("uav1", "L1", "L5", "L5"),
+        (leaf,),
     )
+    root = DecompositionNode(
+        "g1", "g1", "goto", ("uav1", "L5"), "goto_step", ("uav1", "L5"), (once,)
+    )
+    plan = Plan((act(1, "fly", "uav1 L1 L5", 0, 4),), (root,))
     assert plan_from_json(plan_to_json(plan)) == plan

@@ -124,7 +124,9 @@ def dump(files: Files) -> None:
 @guarded
 def render(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
-    model: Annotated[str, typer.Option("--model", "-m", help="natural or optimized.")] = "optimized",
+    model: Annotated[
+        str, typer.Option("--model", "-m", help="natural or optimized.")
+    ] = "optimized",
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("out"),
     force: Annotated[
         bool, typer.Option("--force", help="Overwrite files that were edited by hand.")

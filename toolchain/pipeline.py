@@ -150,7 +150,7 @@ def render(
     if model not in MODELS:
         raise HanmlError(f"unknown model {model!r} (choose {' or '.join(MODELS)})")
     mission = load_mission(mission_path)
-    domain, problem = render_model(mission, model, str(mission_path))  # type: ignore[arg-type]
+    domain, problem = render_model(mission, model, str(mission_path))
     out = Path(out_dir)
     targets = {out / "domain.anml": domain, out / "problem.anml": problem}
     rendered = parse_text(domain + problem, f"<rendered {model} model>")

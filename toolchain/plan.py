@@ -1,64 +1,101 @@
-"""The planner-neutral plan: timed actions and their decomposition, as Aries returned them."""
+"""The planner-neutral plan: timed actions in the user's terms and their decomposition tree."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
+from toolchain.chronicles.model import Chronicle
+
+
+def fmt_time(value: Fraction | None) -> str:
+    if value is None:
+        return "?"
+    if value.denominator == 1:
+        return str(value.numerator)
+    return f"{float(value):g}"
+
 
 @dataclass(frozen=True)
-class PlannedAction:
-    """One action occurrence: the chronicle the user wrote, with object arguments."""
+class TimedAction:
+    """One action of the plan, as the user wrote it."""
 
     id: str
-    name: str
-    args: tuple[str, ...]
     start: Fraction
-    end: Fraction
+    duration: Fraction
+    name: str
+    arguments: tuple[str, ...]
+    chronicle: Chronicle | None = field(default=None, compare=False, repr=False)
 
     @property
-    def duration(self) -> Fraction:
-        return self.end - self.start
+    def end(self) -> Fraction:
+        return self.start + self.duration
+
+    @property
+    def call(self) -> str:
+        return f"{self.name}({', '.join(self.arguments)})"
 
     def __str__(self) -> str:
-        return f"{self.name}({', '.join(self.args)})"
+        return f"{fmt_time(self.start)}: {self.call} [{fmt_time(self.duration)}]"
 
 
 @dataclass(frozen=True)
-class Refinement:
-    """A task of the decomposition, refined by a method into subtasks (ids of other
-    refinements, or of actions)."""
+class DecompositionNode:
+    """A subtask of the decomposition: a task refined by a method, or an action.
+
+    ``id`` is the path of labels from the initial task network (``g1/s2/s1``); ``action`` is
+    the :class:`TimedAction` id of a leaf.
+    """
 
     id: str
+    label: str
     task: str
-    args: tuple[str, ...]
-    method: str
-    method_args: tuple[str, ...]
-    subtasks: tuple[str, ...]
+    arguments: tuple[str, ...]
+    method: str | None = None
+    method_arguments: tuple[str, ...] = ()
+    children: tuple[DecompositionNode, ...] = ()
+    action: str | None = None
+
+    def walk(self) -> Iterator[DecompositionNode]:
+        yield self
+        for child in self.children:
+            yield from child.walk()
 
 
 @dataclass(frozen=True)
 class Plan:
-    actions: tuple[PlannedAction, ...]
-    refinements: tuple[Refinement, ...] = ()
-    roots: tuple[str, ...] = ()  # ids of the initial chronicle's subtasks, in order
-    extra: dict[str, Any] = field(default_factory=dict, compare=False)
+    actions: tuple[TimedAction, ...]
+    decomposition: tuple[DecompositionNode, ...] = ()
 
     @property
     def makespan(self) -> Fraction:
         return max((a.end for a in self.actions), default=Fraction(0))
 
-    @property
-    def is_hierarchical(self) -> bool:
-        return bool(self.refinements)
-
-    def sorted(self) -> tuple[PlannedAction, ...]:
+    def sorted(self) -> tuple[TimedAction, ...]:
         return tuple(sorted(self.actions, key=lambda a: (a.start, a.end, a.id)))
+
+    def __str__(self) -> str:
+        return "\n".join(str(a) for a in self.actions)
+
+
+# ---------------------------------------------------------------------------- JSON
 
 
 def _num(value: Fraction) -> int | float:
     return int(value) if value.denominator == 1 else float(value)
+
+
+def _node_json(node: DecompositionNode) -> dict[str, Any]:
+    data: dict[str, Any] = {"id": node.id, "task": node.task, "args": list(node.arguments)}
+    if node.action is not None:
+        data["action"] = node.action
+    else:
+        data["method"] = node.method
+        data["method_args"] = list(node.method_arguments)
+        data["subtasks"] = [_node_json(c) for c in node.children]
+    return data
 
 
 def plan_to_json(plan: Plan) -> dict[str, Any]:
@@ -67,51 +104,43 @@ def plan_to_json(plan: Plan) -> dict[str, Any]:
             {
                 "id": a.id,
                 "name": a.name,
-                "args": list(a.args),
+                "args": list(a.arguments),
                 "start": _num(a.start),
                 "end": _num(a.end),
             }
             for a in plan.sorted()
         ],
-        "decomposition": {
-            "roots": list(plan.roots),
-            "refinements": [
-                {
-                    "id": r.id,
-                    "task": r.task,
-                    "args": list(r.args),
-                    "method": r.method,
-                    "method_args": list(r.method_args),
-                    "subtasks": list(r.subtasks),
-                }
-                for r in plan.refinements
-            ],
-        },
+        "decomposition": [_node_json(n) for n in plan.decomposition],
     }
+
+
+def _node_from_json(data: dict[str, Any]) -> DecompositionNode:
+    ident = str(data["id"])
+    return DecompositionNode(
+        ident,
+        ident.rsplit("/", 1)[-1],
+        str(data["task"]),
+        tuple(map(str, data.get("args", ()))),
+        None if data.get("method") is None else str(data["method"]),
+        tuple(map(str, data.get("method_args", ()))),
+        tuple(_node_from_json(c) for c in data.get("subtasks", ())),
+        None if data.get("action") is None else str(data["action"]),
+    )
 
 
 def plan_from_json(data: dict[str, Any]) -> Plan:
     """The inverse of :func:`plan_to_json` (times become exact fractions)."""
-    actions = tuple(
-        PlannedAction(
-            str(a["id"]),
-            str(a["name"]),
-            tuple(str(x) for x in a["args"]),
-            Fraction(str(a["start"])),
-            Fraction(str(a["end"])),
+    actions = []
+    for a in data["actions"]:
+        start = Fraction(str(a["start"]))
+        actions.append(
+            TimedAction(
+                str(a["id"]),
+                start,
+                Fraction(str(a["end"])) - start,
+                str(a["name"]),
+                tuple(str(x) for x in a["args"]),
+            )
         )
-        for a in data["actions"]
-    )
-    decomposition = data.get("decomposition") or {}
-    refinements = tuple(
-        Refinement(
-            str(r["id"]),
-            str(r["task"]),
-            tuple(map(str, r["args"])),
-            str(r["method"]),
-            tuple(map(str, r.get("method_args", ()))),
-            tuple(map(str, r["subtasks"])),
-        )
-        for r in decomposition.get("refinements", ())
-    )
-    return Plan(actions, refinements, tuple(map(str, decomposition.get("roots", ()))))
+    nodes = tuple(_node_from_json(n) for n in data.get("decomposition") or ())
+    return Plan(tuple(actions), nodes)

@@ -6,7 +6,7 @@ import json
 from fractions import Fraction
 from typing import Any
 
-from toolchain.plan import Plan, plan_to_json
+from toolchain.plan import Plan, fmt_time, plan_to_json
 from toolchain.simplify import OperatorPlan, Step
 
 JSON_SCHEMA_VERSION = 1
@@ -56,7 +56,12 @@ def _step_json(step: Step) -> dict[str, Any]:
         "mode": step.mode,
         "obstacle": step.obstacle,
         "actions": [
-            {"name": a.name, "args": list(a.args), "start": _num(a.start), "end": _num(a.end)}
+            {
+                "name": a.name,
+                "args": list(a.arguments),
+                "start": _num(a.start),
+                "end": _num(a.end),
+            }
             for a in step.actions
         ],
     }
@@ -87,25 +92,17 @@ def raw_text(plan: Plan) -> str:
     """The planner's full plan: timed actions, then the decomposition tree."""
     lines = ["actions:"]
     for a in plan.sorted():
-        lines.append(f"  {float(a.start):8.2f} {a.id}: {a}  [{float(a.duration):g}]")
-    if plan.refinements:
-        by_id = {r.id: r for r in plan.refinements}
-        actions = {a.id: a for a in plan.actions}
+        lines.append(f"  {float(a.start):8.2f}  {a.id}: {a.call}  [{fmt_time(a.duration)}]")
+    if plan.decomposition:
+        calls = {a.id: a.call for a in plan.actions}
         lines.append("decomposition:")
-
-        def walk(node: str, depth: int) -> None:
-            pad = "  " * depth
-            if node in by_id:
-                r = by_id[node]
-                lines.append(
-                    f"{pad}{r.id}: {r.task}({', '.join(r.args)}) -> "
-                    f"{r.method}({', '.join(r.method_args)})"
-                )
-                for child in r.subtasks:
-                    walk(child, depth + 1)
-            elif node in actions:
-                lines.append(f"{pad}{node}: {actions[node]}")
-
-        for root in plan.roots:
-            walk(root, 1)
+        for root in plan.decomposition:
+            for node in root.walk():
+                pad = "  " * (node.id.count("/") + 1)
+                task = f"{node.task}({', '.join(node.arguments)})"
+                if node.action is not None:
+                    lines.append(f"{pad}{node.label}: {calls.get(node.action, task)}")
+                else:
+                    method = f"{node.method}({', '.join(node.method_arguments)})"
+                    lines.append(f"{pad}{node.label}: {task} -> {method}")
     return "\n".join(lines) + "\n"

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Literal
 
-from toolchain.plan import Plan, PlannedAction
+from toolchain.plan import Plan, TimedAction
 
 StepKind = Literal["move", "explore", "secure", "action"]
 
@@ -48,10 +48,10 @@ ROLES: dict[str, Role] = {
 SECURE_PREFIX = "secure_"
 
 
-def role_of(action: PlannedAction) -> Role | None:
-    if action.name in ROLES and len(action.args) == 3:
+def role_of(action: TimedAction) -> Role | None:
+    if action.name in ROLES and len(action.arguments) == 3:
         return ROLES[action.name]
-    if action.name.startswith(SECURE_PREFIX) and len(action.args) == 3:
+    if action.name.startswith(SECURE_PREFIX) and len(action.arguments) == 3:
         return Role("secure")
     return None
 
@@ -69,7 +69,7 @@ class Step:
     route: tuple[str, ...] = ()  # every location visited, origin first (moves)
     mode: str | None = None
     obstacle: str | None = None
-    actions: tuple[PlannedAction, ...] = ()
+    actions: tuple[TimedAction, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -88,15 +88,15 @@ class OperatorPlan:
         )
 
 
-def clean_times(action: PlannedAction, unit: Fraction = Fraction(1)) -> tuple[Fraction, Fraction]:
+def clean_times(action: TimedAction, unit: Fraction = Fraction(1)) -> tuple[Fraction, Fraction]:
     """Start rounded down to the unit, end = start + duration rounded to the unit."""
     start = Fraction(math.floor(action.start / unit)) * unit
     duration = Fraction(round(action.duration / unit)) * unit
     return start, start + duration
 
 
-def _describe(action: PlannedAction, role: Role) -> str:
-    who, a, b = action.args
+def _describe(action: TimedAction, role: Role) -> str:
+    who, a, b = action.arguments
     if role.kind == "explore":
         return f"{who} explores {a}–{b} ({role.mode})"
     if role.kind == "secure":
@@ -123,14 +123,14 @@ def simplify(
     roles = {a.id: role_of(a) for a in actions}
     if not any(roles.values()):
         plain = tuple(
-            Step("", "action", *clean_times(a, unit), text=str(a), actions=(a,)) for a in actions
+            Step("", "action", *clean_times(a, unit), text=a.call, actions=(a,)) for a in actions
         )
         return OperatorPlan({"": plain}, _makespan(plain), unit, known=False, info=info or {})
 
     timed = {a.id: clean_times(a, unit) for a in actions}
     # moments another vehicle's exploration or securing ends, with the locations it touches
     enablers = [
-        (a.args[0], timed[a.id][1], set(a.args[1:]))
+        (a.arguments[0], timed[a.id][1], set(a.arguments[1:]))
         for a in actions
         if (r := roles[a.id]) is not None and r.kind in ("explore", "secure")
     ]
@@ -143,18 +143,20 @@ def simplify(
             for other, moment, places in enablers
         )
 
-    order = list(dict.fromkeys([*vehicles, *(a.args[0] for a in actions if roles[a.id])]))
+    order = list(dict.fromkeys([*vehicles, *(a.arguments[0] for a in actions if roles[a.id])]))
     timelines: dict[str, list[Step]] = {v: [] for v in order}
     for action in actions:
         role = roles[action.id]
         start, end = timed[action.id]
         if role is None:
-            owner = action.args[0] if action.args and action.args[0] in timelines else ""
+            owner = (
+                action.arguments[0] if action.arguments and action.arguments[0] in timelines else ""
+            )
             timelines.setdefault(owner, []).append(
-                Step(owner, "action", start, end, str(action), actions=(action,))
+                Step(owner, "action", start, end, action.call, actions=(action,))
             )
             continue
-        vehicle, origin, target = action.args
+        vehicle, origin, target = action.arguments
         steps = timelines[vehicle]
         last = steps[-1] if steps else None
         if (

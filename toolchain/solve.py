@@ -35,9 +35,10 @@ from fractions import Fraction
 from pathlib import Path
 from typing import IO, Any, Literal
 
-from toolchain.chronicles.model import Chronicle, Model
+from toolchain.chronicles.model import Model
 from toolchain.convert import Conversion, ReverseMap, convert
 from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.plan import DecompositionNode, Plan, TimedAction, fmt_time
 
 EXIT_UNSOLVABLE = 4
 """No plan exists (or none within the depth bound)."""
@@ -64,66 +65,6 @@ over two objects (e.g. ``path(Location, Location)``)."""
 
 Mode = Literal["first", "optimal", "anytime"]
 Status = Literal["optimal", "solved", "unsolvable", "timeout"]
-
-
-# ------------------------------------------------------------------------- plain plan
-
-
-@dataclass(frozen=True)
-class TimedAction:
-    """One action of the plan, as the user wrote it."""
-
-    id: str
-    start: Fraction
-    duration: Fraction
-    name: str
-    arguments: tuple[str, ...]
-    chronicle: Chronicle | None = field(default=None, compare=False, repr=False)
-
-    @property
-    def end(self) -> Fraction:
-        return self.start + self.duration
-
-    def __str__(self) -> str:
-        return (
-            f"{_fmt(self.start)}: {self.name}({', '.join(self.arguments)}) [{_fmt(self.duration)}]"
-        )
-
-
-@dataclass(frozen=True)
-class DecompositionNode:
-    """A subtask of the decomposition: a task refined by a method, or an action.
-
-    ``id`` is the path of labels from the initial task network (``g1/s2/s1``); ``action`` is
-    the :class:`TimedAction` id of a leaf.
-    """
-
-    id: str
-    label: str
-    task: str
-    arguments: tuple[str, ...]
-    method: str | None = None
-    method_arguments: tuple[str, ...] = ()
-    children: tuple[DecompositionNode, ...] = ()
-    action: str | None = None
-
-    def walk(self) -> Iterator[DecompositionNode]:
-        yield self
-        for child in self.children:
-            yield from child.walk()
-
-
-@dataclass(frozen=True)
-class Plan:
-    actions: tuple[TimedAction, ...]
-    decomposition: tuple[DecompositionNode, ...] = ()
-
-    @property
-    def makespan(self) -> Fraction:
-        return max((a.end for a in self.actions), default=Fraction(0))
-
-    def __str__(self) -> str:
-        return "\n".join(str(a) for a in self.actions)
 
 
 @dataclass
@@ -153,10 +94,10 @@ class SolveResult:
     def message(self) -> str:
         depth = f" within depth {self.depth}" if self.depth is not None else ""
         if self.status == "optimal":
-            return f"optimal{depth} (makespan {_fmt(self.makespan)})"
+            return f"optimal{depth} (makespan {fmt_time(self.makespan)})"
         if self.status == "solved":
             why = "time limit reached" if self.timed_out else "optimality not proven"
-            return f"plan found, {why} (makespan {_fmt(self.makespan)})"
+            return f"plan found, {why} (makespan {fmt_time(self.makespan)})"
         if self.status == "unsolvable":
             return f"no plan exists{depth}" if depth else "no plan exists"
         return f"no plan found within the time limit ({self.elapsed:.1f}s)"
@@ -173,14 +114,6 @@ class SolveResult:
             )
             raise HanmlError([Diagnostic(None, self.message, hint)], exit_code=self.exit_code)
         return self
-
-
-def _fmt(value: Fraction | None) -> str:
-    if value is None:
-        return "?"
-    if value.denominator == 1:
-        return str(value.numerator)
-    return f"{float(value):g}"
 
 
 # ---------------------------------------------------------------------------- solving

@@ -814,7 +814,7 @@ def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
         raise HanmlError([_syntax_error(error, text, filename)]) from None
     builder = _Builder(filename)
     try:
-        items = [builder.transform(cast(Tree[Token], child)) for child in tree.children]
+        items: list[Any] = [builder.transform(cast(Tree[Token], child)) for child in tree.children]
     except VisitError as error:  # pragma: no cover - a bug in the builder
         raise error.orig_exc from None
     # a file that declares chronicles or tasks is a domain: its instances are the domain's

@@ -223,7 +223,7 @@ class _Checker:
                 first[name] = span
 
     def _declarations(self) -> None:
-        domain, problem = self.model.domain, self.model.problem
+        domain = self.model.domain
         spans: list[TypeDecl | StateVar | TaskDecl | Chronicle | ObjectDecl] = [
             *domain.types,
             *domain.constants,

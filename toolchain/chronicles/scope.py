@@ -98,7 +98,7 @@ class SymbolTable:
     """The global names of a model. The first declaration of a name wins."""
 
     def __init__(self, model: Model) -> None:
-        domain, problem = model.domain, model.problem
+        domain = model.domain
         self.model = model
         self.types: dict[str, TypeDecl] = _first(domain.types)
         self.fluents: dict[str, StateVar] = _first(domain.fluents)

@@ -91,10 +91,10 @@ def problem_context(mission: Mission, model: ModelName) -> dict[str, Any]:
                     dur.append(Fact("dur", (v.name, f, t), str(mission.duration(kind, edge))))
         for mode in kind.explores:
             for edge in mission.edges_for(kind):
-                minutes = str(mission.explore_duration(kind, edge))
+                explore_minutes = str(mission.explore_duration(kind, edge))
                 for f, t in _both_ways(edge):
                     explore.append(Fact(f"can_explore_{mode}", (v.name, f, t)))
-                    explore.append(Fact("edur", (v.name, f, t), minutes))
+                    explore.append(Fact("edur", (v.name, f, t), explore_minutes))
 
     obstacles: list[Fact] = []
     for o in mission.obstacles:
