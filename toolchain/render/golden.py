@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 from toolchain.render.cohoma import MODELS, ModelName
 from toolchain.render.environment import ROOT
