@@ -418,6 +418,41 @@ def test_writer_hddl1_and_hddl21() -> None:
     assert "(<= (+ (end t1) 2) (start t2))" in temporal
 
 
+OBJECT_FUNCTIONS = """\
+(define (domain objects)
+  (:requirements :typing :object-fluents :durative-actions :hierarchy)
+  (:types robot place)
+  (:functions (where ?r - robot) - place)
+  (:task go :parameters (?r - robot ?p - place))
+  (:durative-action move :parameters (?r - robot ?p - place) :duration (= ?duration 2)
+    :condition (at start (not (= (where ?r) ?p)))
+    :effect (at end (assign (where ?r) ?p)))
+  (:method go :parameters (?r - robot ?p - place) :task (go ?r ?p) :subtasks (move ?r ?p)))
+(define (problem p) (:domain objects) (:objects r - robot a b - place)
+  (:htn :subtasks (go r b)) (:init (= (where r) a)))
+"""
+
+
+def test_object_functions() -> None:
+    model = parse_text(OBJECT_FUNCTIONS)
+    assert check(model) == []
+    assert model.domain.fluents[0].type == ObjectType("place")
+    move = model.domain.actions[0]
+    assert move.effects == (Effect(AT_END, Ref("where", (v("r"),)), ":=", v("p")),)
+    assert model.problem.init.effects == (Effect(AT_START, Ref("where", (v("r"),)), ":=", v("a")),)
+    domain = write_domain(model, object_fluents="functions")
+    problem = write_problem(model, object_fluents="functions")
+    assert "(where ?r - robot) - place" in domain and ":object-fluents" in domain
+    assert parse_text(domain + problem) == model
+    # as predicates (the default): the value is the last argument
+    domain = write_domain(model)
+    assert "(where ?r - robot ?value - place)" in domain
+    assert "(at end (where ?r ?p))" in domain
+    assert "(forall (?x1 - place) (at end (not (where ?r ?x1))))" in domain
+    assert "(where r a)" in write_problem(model)
+    assert check(parse_text(domain + write_problem(model))) == []
+
+
 def test_writer_names_what_hddl_cannot_say() -> None:
     from toolchain.anml.parser import parse_text as anml
 

@@ -695,7 +695,8 @@ class _Reader:
             if tree.data == "ordered_subtasks":
                 labelled = [s for _, s in network.subtasks]
                 for a, b in itertools.pairwise(labelled):
-                    network.chain.append(self.before(a.label or "", b.label or "", b.span))
+                    first, second = Ref(a.label or "", (), a.span), Ref(b.label or "", (), b.span)
+                    network.chain.append(self.before(first, second, b.span))
         if "ordering" in keys:
             self.orderings(keys["ordering"].children[0], network)
         if "constraints" in keys:
@@ -730,7 +731,7 @@ class _Reader:
                 raw.append((None, cast(Token, sub.children[0]), list(sub.children[1:]), sub))
         labels = self.symbols[self.label_scope]
         explicit = {str(t).lower() for t, *_ in raw if t is not None}
-        for index, (label, name, args, sub) in enumerate(raw):
+        for index, (label, name, args, _tree) in enumerate(raw):
             if label is None:
                 text = generated_label(index)
                 while text.lower() in explicit or text.lower() in labels:
@@ -741,14 +742,13 @@ class _Reader:
             else:
                 placeholder = self.symbol(self.label_scope, label)
             task = self.symbol("call", name)
-            subtask = Subtask(
-                placeholder, task, tuple(self.term(a) for a in args), self.head_span(name, sub)
-            )
+            subtask = Subtask(placeholder, task, tuple(self.term(a) for a in args), self.span(name))
             network.subtasks.append((label, subtask))
 
-    def before(self, a: str, b: str, span: Span | None) -> Constraint:
-        first = Ref("end", (Ref(a),))
-        second = Ref("start", (Ref(b),))
+    def before(self, a: Ref, b: Ref, span: Span | None) -> Constraint:
+        """``(< a b)``: ``end(a) < start(b)``."""
+        first = Ref("end", (a,), a.span)
+        second = Ref("start", (b,), b.span)
         return Constraint(Op("<", (first, second), span), span)
 
     def orderings(self, tree: Node, network: _Network) -> None:
@@ -760,8 +760,9 @@ class _Reader:
             comp, left, right = order.children
             op = str(cast(Tree[Token], comp).children[0])
             span = self.span(order)
-            a, b = self.order_point(left), self.order_point(right)
-            if isinstance(a, str) and isinstance(b, str):
+            (a, bare_a), (b, bare_b) = self.order_point(left), self.order_point(right)
+            if bare_a and bare_b:
+                assert isinstance(a, Ref) and isinstance(b, Ref)
                 if op == "<":
                     network.orderings.append(self.before(a, b, span))
                 elif op == ">":
@@ -773,15 +774,16 @@ class _Reader:
                         "write '(< a b)': a ends before b starts",
                     )
                 continue
-            ea = Ref("end", (Ref(a),)) if isinstance(a, str) else a
-            eb = Ref("start", (Ref(b),)) if isinstance(b, str) else b
+            ea = Ref("end", (a,), a.span) if bare_a else a
+            eb = Ref("start", (b,), b.span) if bare_b else b
             network.orderings.append(Constraint(Op(_COMPARISONS[op], (ea, eb), span), span))
 
-    def order_point(self, node: Node) -> str | Expr:
-        """A bare label (a placeholder string) or a timepoint expression."""
+    def order_point(self, node: Node) -> tuple[Expr, bool]:
+        """A bare label (and True), or a timepoint expression (and False)."""
         if isinstance(node, Tree) and node.data == "f_name":
-            return self.symbol(self.label_scope, cast(Token, node.children[0]))
-        return self.fexp(node, labels=True)
+            token = cast(Token, node.children[0])
+            return Ref(self.symbol(self.label_scope, token), (), self.span(token)), True
+        return self.fexp(node, labels=True), False
 
     # -- formulas ----------------------------------------------------------------
 

@@ -501,50 +501,54 @@ class _Writer:
         what: str,
         *,
         initial: bool = False,
+        at: str | None = None,
+        delete_at: str | None = None,
     ) -> list[str]:
         """One effect as HDDL literals (an object fluent gives a delete and an add); in
-        the initial state a value is ``(= (f a) 5)``, a fact needs no delete."""
+        the initial state a value is ``(= (f a) 5)``, a fact needs no delete. In a
+        durative action each literal is timed ``at`` (the delete of an object fluent's old
+        value ``delete_at``)."""
+
+        def timed(text: str, when: str | None = at) -> str:
+            return text if when is None else f"(at {when} {text})"
+
         target = effect.target
         var = self.table.state_var(target.name)
         if var is None:
             raise ValueError(f"{what}: unknown state variable '{target.name}'")
+        value = effect.value
         if effect.op != ":=":
             self.requirements.add(":numeric-fluents")
             word = "increase" if effect.op == ":+=" else "decrease"
-            return [
-                f"({word} {self.apply(target, context, what)} "
-                f"{self.fexp(effect.value, context, what)})"
-            ]
+            head = self.apply(target, context, what)
+            return [timed(f"({word} {head} {self.fexp(value, context, what)})")]
         if isinstance(var.type, BoolType):
-            value = effect.value
             if isinstance(value, Lit) and value.kind == "bool":
                 atom = self.apply(target, context, what)
-                return [atom if value.value else f"(not {atom})"]
+                return [timed(atom if value.value else f"(not {atom})")]
             raise ValueError(
                 f"{what}: '{_show(value)}' as the value of a predicate has no "
                 "HDDL form (only true and false)"
             )
         if self.object_valued(target.name) is not None:
             assert isinstance(var.type, ObjectType)
-            add = self.apply_object(Ref(target.name, (*target.args, effect.value)), context, what)
+            add = self.apply_object(Ref(target.name, (*target.args, value)), context, what)
             if initial:
                 return [add]
+            when = delete_at or at
             if old is not None:
                 delete = self.apply_object(Ref(target.name, (*target.args, old)), context, what)
-                return [f"(not {delete})", add]
+                return [timed(f"(not {delete})", when), timed(add)]
             x = Param(self.fresh_var(context), var.type)
             inner = context.bind([x])
             delete = self.apply_object(Ref(target.name, (*target.args, Ref(x.name))), inner, what)
             self.requirements.add(":conditional-effects")
-            return [f"(forall (?{x.name} - {self.type_name(var.type.name)}) (not {delete}))", add]
+            every = f"?{x.name} - {self.type_name(var.type.name)}"
+            return [f"(forall ({every}) {timed(f'(not {delete})', when)})", timed(add)]
         self.requirements.add(":numeric-fluents")
-        if initial:
-            return [
-                f"(= {self.apply(target, context, what)} {self.fexp(effect.value, context, what)})"
-            ]
-        return [
-            f"(assign {self.apply(target, context, what)} {self.fexp(effect.value, context, what)})"
-        ]
+        head = self.apply(target, context, what)
+        word = "=" if initial else "assign"
+        return [timed(f"({word} {head} {self.fexp(value, context, what)})")]
 
     def old_value(self, chronicle: Chronicle, effect: Effect, context: Context) -> Expr | None:
         """The value an object fluent has when ``effect`` starts, if a condition says it."""
@@ -693,27 +697,26 @@ class _Writer:
     def timed_effect(
         self, effect: Effect, context: Context, old: Expr | None, what: str, *, durative: bool
     ) -> list[str]:
-        items = self.effect(effect, context, old, what)
         if not durative:
-            return items
+            return self.effect(effect, context, old, what)
         interval = effect.interval
-        if interval == Interval(START, START):
-            return [f"(at start {i})" for i in items]
-        if interval == Interval(END, END):
-            return [f"(at end {i})" for i in items]
+        if interval in (Interval(START, START), Interval(END, END)):
+            at = "start" if interval.start == START else "end"
+            return self.effect(effect, context, old, what, at=at)
         if interval == Interval(START, END):
             # a transition: undetermined during the action, the new value at its end
-            if len(items) == 2:  # an object fluent: the old value goes at start
-                return [f"(at start {items[0]})", f"(at end {items[1]})"]
-            if (
-                effect.op != ":="
-                or not isinstance(effect.value, Lit)
-                or effect.value.kind != "bool"
-            ):
-                return [f"(at end {items[0]})"]
-            if items[0].startswith("(not "):
-                return [f"(at start {items[0]})"]
-            return [f"(at start (not {items[0]}))", f"(at end {items[0]})"]
+            value = effect.value
+            if self.object_valued(effect.target.name) is not None:
+                return self.effect(effect, context, old, what, at="end", delete_at="start")
+            if effect.op == ":=" and isinstance(value, Lit) and value.kind == "bool":
+                if not value.value:
+                    return self.effect(effect, context, old, what, at="start")
+                negated = Effect(effect.interval, effect.target, ":=", Lit(False))
+                return [
+                    *self.effect(negated, context, old, what, at="start"),
+                    *self.effect(effect, context, old, what, at="end"),
+                ]
+            return self.effect(effect, context, old, what, at="end")
         raise ValueError(
             f"{what}: an effect over '{_interval(interval)}' has no HDDL 2.1 form "
             "(only at start, at end, or a [start, end] transition)"
@@ -846,7 +849,10 @@ class _Writer:
         if predicates:
             body += _block("(:predicates", [self.predicate(v) for v in predicates])
         if functions:
-            self.requirements.add(":numeric-fluents")
+            numeric = any(isinstance(v.type, IntType | RealType) for v in functions)
+            self.requirements.add(":numeric-fluents" if numeric else ":object-fluents")
+            if not all(isinstance(v.type, IntType | RealType) for v in functions):
+                self.requirements.add(":object-fluents")
             body += _block("(:functions", [self.function(v) for v in functions])
         tasks = []
         for task in domain.tasks:
