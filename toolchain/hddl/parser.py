@@ -770,7 +770,7 @@ class _Reader:
                 else:
                     self.error(
                         span,
-                        f"'({op} {left_text(left)} {left_text(right)})' orders nothing",
+                        f"'({op} {_source_name(left)} {_source_name(right)})' orders nothing",
                         "write '(< a b)': a ends before b starts",
                     )
                 continue
@@ -1114,7 +1114,7 @@ _KEY_HINTS = {
 }
 
 
-def left_text(node: Node) -> str:
+def _source_name(node: Node) -> str:
     """The source text of a bare name in an ordering, for messages."""
     if isinstance(node, Tree) and node.children and isinstance(node.children[0], Token):
         return str(node.children[0])

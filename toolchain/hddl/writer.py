@@ -175,13 +175,6 @@ def _number(value: int | Fraction) -> str:
 # ---------------------------------------------------------------------- writer
 
 
-@dataclass
-class _Out:
-    """Lines being built, with the HDDL requirements they need."""
-
-    lines: list[str] = field(default_factory=list)
-
-
 def _flatten(op: str, expr: Expr) -> list[Expr]:
     """The operands of a left-nested chain ``((a op b) op c)``."""
     if isinstance(expr, Op) and expr.op == op and len(expr.args) == 2:
