@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test format domains golden
+.PHONY: help install lint test format domains golden plan
 
 help: ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -26,6 +26,9 @@ lint: $(STAMP) ## ruff and mypy
 format: $(STAMP) ## apply ruff's formatting and safe fixes
 	$(VENV)/bin/ruff check --fix toolchain tests
 	$(VENV)/bin/ruff format toolchain tests
+
+plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
+	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized --mode optimal --max-depth 6
 
 test: lint ## lint, then run the test suite
 	$(VENV)/bin/pytest

@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from fractions import Fraction
 from functools import wraps
 from pathlib import Path
 from typing import Annotated, ParamSpec, TypeVar
@@ -138,6 +140,71 @@ def render(
         _err(f"wrote {path}")
     if not written:
         _err(f"{out}/domain.anml and {out}/problem.anml are up to date")
+
+
+@contextmanager
+def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | None]:
+    """A live line on stderr (elapsed time, best makespan so far) while Aries works."""
+    if not enabled:
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    console = Console(stderr=True)
+    with Progress(
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    ) as progress:
+        task = progress.add_task("solving with Aries, no plan yet", total=None)
+
+        def update(makespan: Fraction, elapsed: float) -> None:
+            best = f"{float(makespan):g}"
+            progress.update(task, description=f"solving with Aries, best makespan {best}")
+
+        yield update
+
+
+@app.command()
+@guarded
+def plan(
+    inputs: Annotated[
+        list[Path], typer.Argument(help="MISSION.toml, or DOMAIN PROBLEM planning files.")
+    ],
+    model: Annotated[
+        str, typer.Option("--model", "-m", help="For a mission: natural or optimized.")
+    ] = "optimized",
+    mode: Annotated[
+        str, typer.Option("--mode", help="first, optimal (within --max-depth) or anytime.")
+    ] = "anytime",
+    timeout: Annotated[
+        float | None, typer.Option("--timeout", help="Wall-clock seconds for Aries.")
+    ] = None,
+    max_depth: Annotated[
+        int | None, typer.Option("--max-depth", help="Decomposition depth bound.")
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="The HMI's JSON document.")] = False,
+    raw: Annotated[bool, typer.Option("--raw", help="The planner's full plan.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")] = False,
+) -> None:
+    """Solve a mission (or planning files) with Aries and print the operator plan."""
+    from toolchain import present
+
+    if as_json and raw:
+        raise HanmlError("choose one of --json and --raw")
+    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
+        job = pipeline.plan(
+            inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
+        )
+    if as_json:
+        sys.stdout.write(present.json_text(job.operator, job.plan))
+    elif raw:
+        sys.stdout.write(present.raw_text(job.plan))
+    else:
+        sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
 
 
 def main() -> None:

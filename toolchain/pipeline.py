@@ -4,14 +4,21 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model, Span
 from toolchain.diagnostics import Diagnostic, HanmlError
 from toolchain.mission import Mission
+from toolchain.plan import Plan
+from toolchain.simplify import OperatorPlan
+
+if TYPE_CHECKING:  # unified_planning is imported only when solving
+    from toolchain.solve import SolveResult
 
 ANML_SUFFIXES = (".anml",)
 
@@ -186,3 +193,84 @@ def dump(model: Model) -> str:
     from toolchain.anml.dump import dump_model
 
     return dump_model(model)
+
+
+# -------------------------------------------------------------------------- planning
+
+
+@dataclass(frozen=True)
+class PlanJob:
+    """A solved plan, ready to present."""
+
+    title: str
+    result: SolveResult
+    plan: Plan
+    operator: OperatorPlan
+
+
+def planning_model(
+    inputs: Sequence[str | Path], model: str = "optimized"
+) -> tuple[Model, str, Mission | None]:
+    """The checked model to plan: a mission rendered in memory, or planning files."""
+    from toolchain.anml.parser import parse_sources
+    from toolchain.chronicles.check import check
+    from toolchain.render.cohoma import MODELS, render_model
+
+    paths = [Path(p) for p in inputs]
+    if len(paths) == 1 and paths[0].suffix.lower() == ".toml":
+        if model not in MODELS:
+            raise HanmlError(f"unknown model {model!r} (choose {' or '.join(MODELS)})")
+        mission = load_mission(paths[0])
+        domain, problem = render_model(mission, model, str(paths[0]))
+        parsed = parse_sources(
+            [
+                (f"<{model} domain of {paths[0]}>", domain),
+                (f"<{model} problem of {paths[0]}>", problem),
+            ]
+        )
+        errors = check(parsed)
+        if errors:
+            raise HanmlError(
+                [Diagnostic(None, "the rendered files do not check (a template bug):"), *errors]
+            )
+        return parsed, f"{mission.name}, {model} model", mission
+    if any(p.suffix.lower() == ".toml" for p in paths):
+        raise HanmlError("plan takes one mission (.toml), or planning files (domain, problem)")
+    return load(paths), " + ".join(p.name for p in paths), None
+
+
+def plan(
+    inputs: Sequence[str | Path],
+    *,
+    model: str = "optimized",
+    mode: str = "anytime",
+    timeout: float | None = None,
+    max_depth: int | None = None,
+    on_plan: Callable[[Fraction, float], None] | None = None,
+) -> PlanJob:
+    """Render (for a mission), convert, solve with Aries and simplify."""
+    from toolchain.simplify import simplify
+    from toolchain.solve import DEFAULT_TIMEOUT, solve
+
+    checked, title, mission = planning_model(inputs, model)
+    result = solve(
+        checked,
+        mode=mode,  # type: ignore[arg-type]
+        timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
+        max_depth=max_depth,
+        on_plan=on_plan,
+    ).raise_for_status()
+    assert result.plan is not None
+    vehicles = [v.name for v in mission.vehicles] if mission is not None else []
+    mpu = mission.units.time if mission is not None else Fraction(1)
+    info = {"status": result.status, "optimality": _verdict(result)}
+    operator = simplify(result.plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
+    return PlanJob(title, result, result.plan, operator)
+
+
+def _verdict(result: SolveResult) -> str:
+    if result.status == "optimal":
+        return "optimal" + (f" within depth {result.depth}" if result.depth is not None else "")
+    if result.timed_out:
+        return "best plan within the time limit; optimality not proven"
+    return "a plan; optimality not proven"

@@ -30,6 +30,7 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
     if title:
         lines += [title, ""]
     width = max((len(v) for v in plan.timelines), default=0)
+    mpu = plan.minutes_per_unit
     for vehicle, steps in plan.timelines.items():
         label = vehicle if plan.known else "actions"
         if not steps:
@@ -37,18 +38,17 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
             continue
         for i, step in enumerate(steps):
             who = label if i == 0 else ""
-            lines.append(f"{who:<{width}}  {clock(step.start)}–{clock(step.end)}  {step.text}")
-    lines += ["", f"makespan {clock(plan.makespan)}"]
-    for key, value in plan.info.items():
-        if key in ("status", "optimality"):
-            lines.append(f"{key} {value}")
+            span = f"{clock(step.start * mpu)}–{clock(step.end * mpu)}"
+            lines.append(f"{who:<{width}}  {span}  {step.text}")
+    verdict = plan.info.get("optimality")
+    lines += ["", f"makespan {clock(plan.makespan * mpu)}" + (f" ({verdict})" if verdict else "")]
     return "\n".join(lines) + "\n"
 
 
-def _step_json(step: Step) -> dict[str, Any]:
+def _step_json(step: Step, mpu: Fraction) -> dict[str, Any]:
     return {
-        "start": _num(step.start),
-        "end": _num(step.end),
+        "start": _num(step.start * mpu),
+        "end": _num(step.end * mpu),
         "kind": step.kind,
         "text": step.text,
         "target": step.target,
@@ -71,11 +71,11 @@ def to_json(plan: OperatorPlan, raw: Plan | None = None) -> dict[str, Any]:
     """The HMI document (schema in docs/plan.md)."""
     data: dict[str, Any] = {
         "schema": JSON_SCHEMA_VERSION,
-        "unit_minutes": _num(plan.unit),
-        "makespan": _num(plan.makespan),
+        "unit_minutes": _num(plan.minutes_per_unit),
+        "makespan": _num(plan.makespan * plan.minutes_per_unit),
         **{k: v for k, v in plan.info.items() if isinstance(v, str | int | float | bool)},
         "vehicles": [
-            {"name": v, "steps": [_step_json(s) for s in steps]}
+            {"name": v, "steps": [_step_json(s, plan.minutes_per_unit) for s in steps]}
             for v, steps in plan.timelines.items()
         ],
     }

@@ -3,8 +3,8 @@
 Rules (docs/plan.md has examples):
 
 * only actions are kept; the decomposition is the planner's business;
-* times lose Aries's epsilons: a start is rounded down to the time unit, an end is that
-  start plus the action's duration rounded to the unit (rounding down is monotone, so the
+* times lose Aries's epsilons: a start is rounded down to the mission's time unit, an end is
+  that start plus the action's duration rounded to the unit (rounding down is monotone, so the
   order of starts is never inverted);
 * consecutive moves of one robot merge into one move to the last target ("uav1 → L12");
   consecutive walks of humans merge into one move that keeps the route ("H → L8 via L2, L7");
@@ -76,7 +76,7 @@ class Step:
 class OperatorPlan:
     timelines: dict[str, tuple[Step, ...]]
     makespan: Fraction
-    unit: Fraction = Fraction(1)
+    minutes_per_unit: Fraction = Fraction(1)  # times are in the mission's time unit
     known: bool = True  # False: a domain the simplifier does not know (plain list)
     info: dict[str, Any] = field(default_factory=dict)
 
@@ -88,11 +88,10 @@ class OperatorPlan:
         )
 
 
-def clean_times(action: TimedAction, unit: Fraction = Fraction(1)) -> tuple[Fraction, Fraction]:
-    """Start rounded down to the unit, end = start + duration rounded to the unit."""
-    start = Fraction(math.floor(action.start / unit)) * unit
-    duration = Fraction(round(action.duration / unit)) * unit
-    return start, start + duration
+def clean_times(action: TimedAction) -> tuple[Fraction, Fraction]:
+    """Start rounded down to the time unit, end = start + duration rounded to the unit."""
+    start = Fraction(math.floor(action.start))
+    return start, start + round(action.duration)
 
 
 def _describe(action: TimedAction, role: Role) -> str:
@@ -114,20 +113,23 @@ def _move_text(vehicle: str, route: Sequence[str], humans: bool) -> str:
 
 def simplify(
     plan: Plan,
-    unit: Fraction = Fraction(1),
+    minutes_per_unit: Fraction = Fraction(1),
     vehicles: Iterable[str] = (),
     info: dict[str, Any] | None = None,
 ) -> OperatorPlan:
-    """The operator's view of ``plan``; ``vehicles`` fixes the order of the timelines."""
+    """The operator's view of ``plan``; ``vehicles`` fixes the order of the timelines and
+    ``minutes_per_unit`` says what one time unit of the plan is."""
     actions = plan.sorted()
     roles = {a.id: role_of(a) for a in actions}
     if not any(roles.values()):
         plain = tuple(
-            Step("", "action", *clean_times(a, unit), text=a.call, actions=(a,)) for a in actions
+            Step("", "action", *clean_times(a), text=a.call, actions=(a,)) for a in actions
         )
-        return OperatorPlan({"": plain}, _makespan(plain), unit, known=False, info=info or {})
+        return OperatorPlan(
+            {"": plain}, _makespan(plain), minutes_per_unit, known=False, info=info or {}
+        )
 
-    timed = {a.id: clean_times(a, unit) for a in actions}
+    timed = {a.id: clean_times(a) for a in actions}
     # moments another vehicle's exploration or securing ends, with the locations it touches
     enablers = [
         (a.arguments[0], timed[a.id][1], set(a.arguments[1:]))
@@ -220,7 +222,7 @@ def simplify(
             )
     frozen = {v: tuple(s) for v, s in timelines.items()}
     every = [s for steps in frozen.values() for s in steps]
-    return OperatorPlan(frozen, _makespan(every), unit, True, info or {})
+    return OperatorPlan(frozen, _makespan(every), minutes_per_unit, True, info or {})
 
 
 def _makespan(steps: Iterable[Step]) -> Fraction:

@@ -829,27 +829,35 @@ def parse_text(text: str, filename: str = "<string>") -> Model:
     return _build([items], diagnostics, filename)
 
 
-def parse_files(paths: Sequence[str | Path]) -> Model:
-    """Read several files together, in order (a domain, then a problem)."""
+def parse_sources(sources: Sequence[tuple[str, str]]) -> Model:
+    """Read (name, text) pairs together, in order, as if they were files."""
     all_items: list[list[Any]] = []
     diagnostics: list[Diagnostic] = []
-    for path in paths:
+    for name, text in sources:
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as error:
-            diagnostics.append(Diagnostic(None, f"cannot read {path}: {error.strerror}"))
-            continue
-        except UnicodeDecodeError:
-            diagnostics.append(Diagnostic(None, f"cannot read {path}: not UTF-8 text"))
-            continue
-        try:
-            items, found = parse_items(text, str(path))
+            items, found = parse_items(text, name)
         except HanmlError as error:
             diagnostics.extend(error.diagnostics)
             continue
         all_items.append(items)
         diagnostics.extend(found)
-    return _build(all_items, diagnostics, str(paths[0]) if paths else "<none>")
+    return _build(all_items, diagnostics, sources[0][0] if sources else "<none>")
+
+
+def parse_files(paths: Sequence[str | Path]) -> Model:
+    """Read several files together, in order (a domain, then a problem)."""
+    sources: list[tuple[str, str]] = []
+    unreadable: list[Diagnostic] = []
+    for path in paths:
+        try:
+            sources.append((str(path), Path(path).read_text(encoding="utf-8")))
+        except OSError as error:
+            unreadable.append(Diagnostic(None, f"cannot read {path}: {error.strerror}"))
+        except UnicodeDecodeError:
+            unreadable.append(Diagnostic(None, f"cannot read {path}: not UTF-8 text"))
+    if unreadable:
+        raise HanmlError(unreadable)
+    return parse_sources(sources)
 
 
 def _build(item_lists: Sequence[list[Any]], found: list[Diagnostic], filename: str) -> Model:

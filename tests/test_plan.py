@@ -1,0 +1,209 @@
+"""`hanml plan` on the reference missions, with the real Aries, and an independent check of
+every plan against the mission (not against the planner's model)."""
+
+from __future__ import annotations
+
+import json
+import stat
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tests.conftest import ROOT
+from toolchain import pipeline
+from toolchain.cli import app
+from toolchain.mission import Mission, load_mission
+from toolchain.plan import Plan
+from toolchain.simplify import OperatorPlan
+from toolchain.solve import EXIT_CRASH, EXIT_TIMEOUT, EXIT_UNSOLVABLE
+
+STEPS = ROOT / "problems" / "cohoma"
+runner = CliRunner()
+
+
+def check_against_mission(mission: Mission, plan: Plan) -> None:
+    """Humans walk only edges explored by air and by ground and not blocked by an unsecured
+    obstacle; every action lasts what the mission says; vehicles move along edges they may
+    use (robots: or along a shortest path, in the complete graph), one thing at a time,
+    from where they are."""
+    explored = {"air": set(mission.explored_air), "ground": set(mission.explored_ground)}
+    done: dict[str, list[tuple[Fraction, object]]] = {"air": [], "ground": []}
+    secured_at: dict[str, Fraction] = {}
+    blocking = {o.at: o.name for o in mission.unsecured_obstacles}
+    where = {v.name: v.at for v in mission.vehicles}
+    busy_until = {v.name: Fraction(0) for v in mission.vehicles}
+    real_edges = {frozenset(e.ends) for e in mission.edges}
+    for a in plan.sorted():
+        who = a.arguments[0]
+        kind = mission.kind_of(who)
+        assert a.start >= busy_until[who], f"{a} overlaps the previous action of {who}"
+        busy_until[who] = a.end
+        if a.name in ("walk", "fly", "roll", "explore_air", "explore_ground"):
+            _, f, t = a.arguments
+            assert where[who] == f, f"{a}: {who} is at {where[who]}, not {f}"
+            if a.name in ("fly", "roll") and frozenset((f, t)) not in real_edges:
+                # the optimized model's complete graph: a shortest path the robot may take
+                shortest = mission.complete_graph(kind).get((f, t))
+                assert shortest == a.duration, f"{a}: no {kind.name} path of that length"
+                where[who] = t
+                continue
+            edge = mission.edge(f, t)  # a real edge, or KeyError
+            assert mission.can_use(kind, edge), f"{a}: {kind.name} may not use {edge}"
+            minutes = (
+                mission.explore_duration(kind, edge)
+                if a.name.startswith("explore")
+                else mission.duration(kind, edge)
+            )
+            assert a.duration == minutes, f"{a} lasts {a.duration}, the mission says {minutes}"
+            if a.name.startswith("explore"):
+                done[a.name.removeprefix("explore_")].append((a.end, edge))
+            if a.name == "walk":
+                for mode in ("air", "ground"):
+                    ok = edge in explored[mode] or any(
+                        e == edge and end <= a.start for end, e in done[mode]
+                    )
+                    assert ok, f"{a} starts at {a.start} on {edge} not explored by {mode}"
+                for end in (f, t):
+                    if end in blocking:
+                        name = blocking[end]
+                        assert secured_at.get(name, a.start + 1) <= a.start, (
+                            f"{a} walks next to unsecured obstacle {name} at {end}"
+                        )
+            where[who] = t
+        else:
+            assert a.name.startswith("secure_"), a
+            _, obstacle, at = a.arguments
+            (o,) = [o for o in mission.obstacles if o.name == obstacle]
+            otype = mission.obstacle_type(o.type)
+            assert o.at == at and kind.name in otype.secured_by
+            assert a.duration == otype.secure_duration
+            if otype.on_site:
+                assert where[who] == at, f"{a}: {who} is at {where[who]}"
+            secured_at[obstacle] = a.end
+    for goal in mission.objective:
+        assert where[goal.vehicle] == goal.at
+
+
+def humans_route(operator: OperatorPlan) -> list[str]:
+    route: list[str] = []
+    for step in operator.timelines["H"]:
+        if step.kind == "move":
+            route += list(step.route[1:]) if route else list(step.route)
+    return route
+
+
+NATURAL_DEPTH = 6  # step 1 needs six levels in both models
+
+
+@pytest.mark.parametrize(
+    ("step", "depth", "makespan", "route"),
+    [
+        ("step1", 6, 28, ["L1", "L5", "L8"]),
+        ("step2", 7, 37, ["L1", "L2", "L7", "L8"]),
+        ("step3", 7, 45, ["L1", "L2", "L7", "L8"]),
+    ],
+)
+def test_reference_steps_give_the_papers_plans(
+    step: str, depth: int, makespan: int, route: list[str]
+) -> None:
+    mission_file = STEPS / f"{step}.toml"
+    job = pipeline.plan([mission_file], mode="optimal", max_depth=depth, timeout=120)
+    assert job.result.status == "optimal" and job.result.depth == depth
+    assert abs(job.operator.makespan - makespan) <= 1
+    assert humans_route(job.operator) == route
+    mission = load_mission(mission_file)
+    check_against_mission(mission, job.plan)
+    secures = [a for a in job.plan.actions if a.name.startswith("secure_")]
+    if step == "step3":  # secure the trap at L2 first, then go via L2 and L7
+        (secure,) = secures
+        assert secure.arguments[1:] == ("o2", "L2")
+        first_walk = min(a.start for a in job.plan.actions if a.name == "walk")
+        assert secure.end <= first_walk
+    else:
+        assert secures == []
+
+
+def test_natural_model_gives_the_same_makespan_on_step1() -> None:
+    job = pipeline.plan(
+        [STEPS / "step1.toml"],
+        model="natural",
+        mode="optimal",
+        max_depth=NATURAL_DEPTH,
+        timeout=300,
+    )
+    assert job.result.status == "optimal"
+    assert abs(job.operator.makespan - 28) <= 1
+    assert humans_route(job.operator) == ["L1", "L5", "L8"]
+    check_against_mission(load_mission(STEPS / "step1.toml"), job.plan)
+
+
+def test_first_mode_plans_are_valid_whatever_their_makespan() -> None:
+    job = pipeline.plan([STEPS / "step2.toml"], mode="first", timeout=60)
+    assert job.result.status in ("solved", "optimal")
+    check_against_mission(load_mission(STEPS / "step2.toml"), job.plan)
+
+
+def test_cli_text_json_and_raw(tmp_path: Path) -> None:
+    args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "--quiet"]
+    text = runner.invoke(app, args)
+    assert text.exit_code == 0, text.output
+    lines = text.output.splitlines()
+    assert lines[0] == "Plan for cohoma-step1, optimized model"
+    assert "H     04:00–28:00  H → L8 via L5" in lines
+    assert lines[-1] == "makespan 28:00 (optimal within depth 6)"
+    data = json.loads(runner.invoke(app, [*args, "--json"]).output)
+    assert data["makespan"] == 28 and data["status"] == "optimal"
+    assert [v["name"] for v in data["vehicles"]] == ["H", "uav1", "ugv1"]
+    (walk,) = data["vehicles"][0]["steps"]
+    assert walk["kind"] == "move" and walk["route"] == ["L1", "L5", "L8"]
+    assert {a["name"] for a in data["plan"]["actions"]} == {"walk", "explore_air", "explore_ground"}
+    assert data["plan"]["decomposition"], "the raw plan keeps its decomposition"
+    raw = runner.invoke(app, [*args, "--raw"]).output
+    assert raw.startswith("actions:\n") and "decomposition:" in raw and "freedom" in raw
+
+
+def test_planning_files_directly() -> None:
+    files = [ROOT / "domains/cohoma/optimized.anml", STEPS / "step1.optimized.anml"]
+    job = pipeline.plan(files, mode="optimal", max_depth=6, timeout=60)
+    assert abs(job.operator.makespan - 28) <= 1
+
+
+def test_unsolvable_within_the_bound_has_its_exit_code() -> None:
+    result = runner.invoke(
+        app, ["plan", str(STEPS / "step2.toml"), "--mode", "optimal", "--max-depth", "3", "-q"]
+    )
+    assert result.exit_code == EXIT_UNSOLVABLE
+    assert "no plan exists within depth 3" in result.output
+    assert "--max-depth" in result.output
+
+
+def test_timeout_without_a_plan_has_its_exit_code() -> None:
+    result = runner.invoke(
+        app,
+        ["plan", str(STEPS / "step3.toml"), "--model", "natural", "--mode", "optimal",
+         "--max-depth", "9", "--timeout", "1", "-q"],
+    )  # fmt: skip
+    assert result.exit_code == EXIT_TIMEOUT, result.output
+    assert "no plan found within the time limit" in result.output
+
+
+def test_an_aries_crash_has_its_exit_code(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    fake = tmp_path / "aries"
+    fake.write_text(
+        "#!/bin/sh\necho \"thread 'main' panicked at src/solver.rs:1:1:\"\necho boom\nexit 101\n"
+    )
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    monkeypatch.setenv("HANML_ARIES_EXECUTABLE", str(fake))
+    result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--timeout", "5", "-q"])
+    assert result.exit_code == EXIT_CRASH
+    assert "Aries crashed: thread 'main' panicked at src/solver.rs:1:1:" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_bad_arguments_are_clear_errors() -> None:
+    result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--model", "fancy"])
+    assert result.exit_code == 1 and "unknown model 'fancy'" in result.output
+    result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--mode", "fast"])
+    assert result.exit_code == 1 and "unknown solving mode 'fast'" in result.output
