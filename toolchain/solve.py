@@ -16,6 +16,9 @@ Modes
     never proves optimality on a recursive hierarchy: the best plan comes back, not proven.
 ``anytime``
     ``AnytimePlanner(name="aries")``: improving plans until the timeout; the best is kept.
+    With a depth bound ``D`` it also runs at exactly depth ``D``; when the stream of plans
+    ends before the timeout, the search is exhausted and the last (best) plan is *optimal
+    within depth D* — the same guarantee as ``optimal``, with every improving plan on the way.
 
 Exit codes (for the CLI): :data:`EXIT_UNSOLVABLE`, :data:`EXIT_TIMEOUT`, :data:`EXIT_CRASH`,
 :data:`EXIT_ENGINE_ERROR`.
@@ -182,7 +185,7 @@ def solve(
     if max_depth is not None:
         depth = max_depth
         params["max_depth"] = max_depth
-        if mode == "optimal":
+        if mode in ("optimal", "anytime"):
             params["min_depth"] = max_depth  # see the module docstring
     if min_depth is not None and "min_depth" not in params:
         params["min_depth"] = min_depth
@@ -318,8 +321,11 @@ class _Run:
 
     def result(self, elapsed: float) -> SolveResult:
         final = self.final_status
+        # at a fixed depth, a search that ends with a plan and no timeout has exhausted it
         proven = final == "SOLVED_OPTIMALLY" or (
-            self.mode == "optimal" and self.depth is not None and final == "SOLVED_SATISFICING"
+            self.mode in ("optimal", "anytime")
+            and self.depth is not None
+            and final == "SOLVED_SATISFICING"
         )
         timed_out = final == "TIMEOUT"
         status: Status

@@ -12,6 +12,15 @@ from toolchain.mission import Edge, Mission
 ModelName = Literal["natural", "optimized"]
 MODELS: tuple[ModelName, ...] = ("natural", "optimized")
 
+# Sound reformulations of the optimized model (docs/model.md, "Tightening the optimized
+# model"); the natural model is the paper's and gets none.
+TIGHTENINGS: tuple[str, ...] = (
+    "robot_goto_once",  # robots reach any target in one move of the complete graph
+    "robot_freedom_no_goto",  # a robot's free steps explore or secure (each has its goto)
+    "human_freedom_once",  # humans' freedom is one goto, which walks any route
+    "explore_walkable",  # explore only edges humans may walk, unexplored, once per edge
+)
+
 # the paper's vehicle types, one per way of moving
 CATEGORY = {"walk": "Humans", "fly": "UAV", "roll": "UGV"}
 MOVE_ACTION = {"walk": "walk", "fly": "fly", "roll": "roll"}
@@ -33,7 +42,7 @@ def _both_ways(edge: Edge) -> tuple[tuple[str, str], tuple[str, str]]:
     return (edge.a, edge.b), (edge.b, edge.a)
 
 
-def domain_context(mission: Mission) -> dict[str, Any]:
+def domain_context(mission: Mission, tight: tuple[str, ...] = ()) -> dict[str, Any]:
     kind_types = [
         {"name": k.name, "parent": CATEGORY[k.move]}
         for k in mission.kinds
@@ -54,10 +63,27 @@ def domain_context(mission: Mission) -> dict[str, Any]:
         "obstacle_types": obstacle_types,
         "has_remote": any(not t.on_site for t in mission.obstacle_types),
         "has_on_site": any(t.on_site for t in mission.obstacle_types),
+        "tight": tight,
     }
 
 
-def problem_context(mission: Mission, model: ModelName) -> dict[str, Any]:
+def worth_exploring(mission: Mission, edge: Edge, mode: str) -> bool:
+    """An exploration in ``mode`` can help: humans may walk the edge, it is not explored in
+    that mode yet, and every mode it still lacks has a robot able to explore it."""
+    if not any(mission.can_use(k, edge) for k in mission.human_kinds):
+        return False
+    if mission.is_explored(edge, mode):  # type: ignore[arg-type]
+        return False
+    return all(
+        mission.is_explored(edge, m)
+        or any(m in k.explores and mission.can_use(k, edge) for k in mission.robot_kinds)
+        for m in ("air", "ground")
+    )
+
+
+def problem_context(
+    mission: Mission, model: ModelName, tight: tuple[str, ...] = ()
+) -> dict[str, Any]:
     crowded = defaultdict(list)
     for o in mission.unsecured_obstacles:
         crowded[o.at].append(o.name)
@@ -91,10 +117,19 @@ def problem_context(mission: Mission, model: ModelName) -> dict[str, Any]:
                     dur.append(Fact("dur", (v.name, f, t), str(mission.duration(kind, edge))))
         for mode in kind.explores:
             for edge in mission.edges_for(kind):
+                if "explore_walkable" in tight and not worth_exploring(mission, edge, mode):
+                    continue
                 explore_minutes = str(mission.explore_duration(kind, edge))
                 for f, t in _both_ways(edge):
                     explore.append(Fact(f"can_explore_{mode}", (v.name, f, t)))
                     explore.append(Fact("edur", (v.name, f, t), explore_minutes))
+
+    if "explore_walkable" in tight:
+        explore += [
+            Fact("explore_edge", e.ends)
+            for e in mission.edges
+            if any(worth_exploring(mission, e, m) for m in ("air", "ground"))
+        ]
 
     obstacles: list[Fact] = []
     for o in mission.obstacles:
@@ -123,19 +158,66 @@ def problem_context(mission: Mission, model: ModelName) -> dict[str, Any]:
         "initial": initial,
         "goals": [{"vehicle": g.vehicle, "at": g.at} for g in mission.objective],
         "vehicles": [v.name for v in mission.vehicles],
+        "tight": tight,
     }
 
 
-def render_model(mission: Mission, model: ModelName, source: str) -> tuple[str, str]:
-    """The domain and problem files of ``model`` for ``mission``, headers included."""
+BASE_DEPTH = 4  # freedom -> freedom_step -> freedom_once -> explore -> explore_once -> action
+
+
+def depth_bound(mission: Mission) -> int:
+    """The decomposition depth to plan within, chosen from the mission.
+
+    For each human group, take its fewest-hop route to the objective (on the edges humans
+    may walk) and count its hops plus the unsecured obstacles on it: that is how many free
+    steps (an exploration or a securing each) a robot needs to open that route. Depth
+    ``BASE_DEPTH + steps`` is enough for every robot to take that many steps, so the plan
+    that follows the obvious route and everything shorter within the same budget is
+    searched; the result is *optimal within that depth*.
+    """
+    import networkx as nx
+
+    unsecured = {o.at for o in mission.unsecured_obstacles}
+    steps = 0
+    for goal in mission.objective:
+        kind = mission.kind_of(goal.vehicle)
+        graph = nx.Graph([e.ends for e in mission.edges_for(kind)])
+        start = mission.vehicle(goal.vehicle).at
+        try:
+            route = nx.shortest_path(graph, start, goal.at)
+        except (nx.NetworkXNoPath, nx.NodeNotFound):
+            continue
+        steps = max(steps, len(route) - 1 + sum(1 for loc in route if loc in unsecured))
+    return BASE_DEPTH + steps
+
+
+def render_model(
+    mission: Mission,
+    model: ModelName,
+    source: str,
+    tight: tuple[str, ...] | None = None,
+) -> tuple[str, str]:
+    """The domain and problem files of ``model`` for ``mission``, headers included.
+
+    ``tight``: the tightenings of the optimized model to apply (default: all of them).
+    """
     from toolchain.render.environment import render_template, with_header
 
     if model not in MODELS:
         raise HanmlError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
     domain_template = f"cohoma/{model}.anml.j2"
     problem_template = "cohoma/problem.anml.j2"
-    domain = render_template(domain_template, domain_context(mission))
-    problem = render_template(problem_template, problem_context(mission, model))
+    if tight is None:
+        tight = TIGHTENINGS if model == "optimized" else ()
+    unknown = sorted(set(tight) - set(TIGHTENINGS))
+    if model == "natural" and tight:
+        raise HanmlError("the natural model is the paper's: it takes no tightening")
+    if unknown:
+        raise HanmlError(
+            f"unknown tightening {', '.join(unknown)} (known: {', '.join(TIGHTENINGS)})"
+        )
+    domain = render_template(domain_template, domain_context(mission, tight))
+    problem = render_template(problem_template, problem_context(mission, model, tight))
     return (
         with_header(domain, source, f"domains/{domain_template}"),
         with_header(problem, source, f"domains/{problem_template}"),
