@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test format domains golden plan
+.PHONY: help install lint test format domains golden plan bench
 
 help: ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -19,13 +19,13 @@ $(STAMP): pyproject.toml
 install: $(STAMP) ## create .venv and install hanml with its dev tools
 
 lint: $(STAMP) ## ruff and mypy
-	$(VENV)/bin/ruff check toolchain tests
-	$(VENV)/bin/ruff format --check toolchain tests
+	$(VENV)/bin/ruff check toolchain tests bench
+	$(VENV)/bin/ruff format --check toolchain tests bench
 	$(VENV)/bin/mypy
 
 format: $(STAMP) ## apply ruff's formatting and safe fixes
-	$(VENV)/bin/ruff check --fix toolchain tests
-	$(VENV)/bin/ruff format toolchain tests
+	$(VENV)/bin/ruff check --fix toolchain tests bench
+	$(VENV)/bin/ruff format toolchain tests bench
 
 plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
 	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized --mode optimal --max-depth 6
@@ -38,3 +38,6 @@ domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the
 
 golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
 	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)
+
+bench: $(STAMP) ## the paper's Table 1 measured here (natural vs optimized, 3 runs each; ~15 min)
+	$(PY) -m bench.bench $(BENCH_ARGS)

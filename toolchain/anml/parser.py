@@ -69,6 +69,7 @@ def _parser() -> Lark:
         parser="lalr",
         propagate_positions=True,
         maybe_placeholders=True,
+        cache=True,  # the parse tables, pickled in the temp dir (keyed by grammar and options)
     )
 
 

@@ -1,0 +1,299 @@
+"""`make bench`: the paper's Table 1 measured here, side by side in one run.
+
+For every reference step and both models it solves in anytime mode at the depth bound the
+mission gives (repeated, medians reported) and records the time to the first plan, the time
+the best plan first appeared, the time the search ended (optimality proven within the bound)
+and the makespan. It then prints the natural/optimized ratio per step from those same runs,
+the split of hanml's own overhead for the optimized model, the wall time of the whole
+`hanml plan` command, and the throughput of our ANML parser against unified-planning's
+ANMLReader on the same flat files.
+
+    python -m bench.bench [--runs N] [--limit S] [--json] [--steps step1,step2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from datetime import date
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from toolchain import pipeline  # noqa: E402
+from toolchain.anml.parser import parse_files, parse_sources  # noqa: E402
+from toolchain.chronicles.check import check  # noqa: E402
+from toolchain.render.cohoma import MODELS, depth_bound, render_model  # noqa: E402
+
+STEPS = ("step1", "step2", "step3")
+PAPER = {  # Table 1 of the paper: seconds to the optimal plan (other hardware, older Aries)
+    "natural": {"step1": 333.59, "step2": 328.25, "step3": 308.72},
+    "optimized": {"step1": 13.61, "step2": 14.17, "step3": 9.19},
+}
+
+
+@dataclass
+class Run:
+    status: str  # optimal | solved | timeout | unsolvable | error
+    makespan: float | None
+    first: float | None  # seconds from the start of the solve
+    best: float | None
+    end: float  # the solve ended: optimality proven within the depth, or the limit hit
+    overhead: dict[str, float] = field(default_factory=dict)
+
+
+def _mission(step: str) -> Path:
+    return ROOT / "problems" / "cohoma" / f"{step}.toml"
+
+
+def solve_once(step: str, model: str, limit: float) -> Run:
+    """One anytime solve at the mission's depth bound, with the overhead split."""
+    from toolchain.convert import convert
+    from toolchain.solve import solve
+
+    marks: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        marks[name] = now - clock
+        clock = now
+
+    mission = pipeline.load_mission(_mission(step))
+    lap("mission")
+    domain, problem = render_model(mission, model, str(_mission(step)))  # type: ignore[arg-type]
+    lap("render")
+    parsed = parse_sources([("domain", domain), ("problem", problem)])
+    lap("parse")
+    assert not check(parsed)
+    lap("check")
+    conversion = convert(parsed)
+    lap("convert")
+    try:
+        result = solve(conversion, mode="anytime", timeout=limit, max_depth=depth_bound(mission))
+    except Exception as error:  # a crash is a measurement too
+        lap("solve")
+        return Run(f"error: {error}".splitlines()[0], None, None, None, marks["solve"], marks)
+    lap("solve")
+    improvements = result.improvements
+    first = improvements[0][1] if improvements else None
+    best = None
+    if result.makespan is not None:
+        best = next(t for m, t in improvements if m == result.makespan)
+    makespan = float(result.makespan) if result.makespan is not None else None
+    status = result.status + (" (limit)" if result.timed_out else "")
+    return Run(status, makespan, first, best, result.elapsed, marks)
+
+
+def median(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return statistics.median(known) if known else None
+
+
+def cli_wall_time(step: str) -> float:
+    """The whole `hanml plan` command, interpreter start-up included."""
+    hanml = Path(sys.executable).with_name("hanml")
+    started = time.perf_counter()
+    subprocess.run(
+        [str(hanml), "plan", str(_mission(step)), "--quiet"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return time.perf_counter() - started
+
+
+def parse_throughput(repeat: int = 5) -> dict[str, Any]:
+    """Characters per second through our parser and through unified-planning's ANMLReader."""
+    from unified_planning.io import ANMLReader
+
+    corpus = Path(os.environ.get("HANML_CORPORA", ROOT.parent / "shared" / "corpora"))
+    files = sorted((corpus / "up-anml").glob("*.anml"))
+    if not files:
+        return {"skipped": f"no corpus at {corpus}"}
+    rejected = []  # files of its own test suite that UP's reader does not read
+    for path in list(files):
+        try:
+            ANMLReader().parse_problem(str(path))
+        except Exception:
+            rejected.append(path.name)
+            files.remove(path)
+    size = sum(len(f.read_text()) for f in files)
+
+    def timed(parse: Any) -> float:
+        best = float("inf")
+        for _ in range(repeat):
+            started = time.perf_counter()
+            for path in files:
+                parse(path)
+            best = min(best, time.perf_counter() - started)
+        return best
+
+    ours = timed(lambda p: parse_files([p]))
+    theirs = timed(lambda p: ANMLReader().parse_problem(str(p)))
+    return {
+        "files": len(files),
+        "characters": size,
+        "hanml_s": ours,
+        "up_s": theirs,
+        "hanml_chars_per_s": size / ours,
+        "up_chars_per_s": size / theirs,
+        "speedup": theirs / ours,
+        "up_rejects": rejected,
+    }
+
+
+def machine() -> dict[str, Any]:
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    from importlib.metadata import version
+
+    return {
+        "date": date.today().isoformat(),
+        "cores": os.cpu_count(),
+        "cpu": cpu,
+        "python": platform.python_version(),
+        "up_aries": version("up-aries"),
+        "unified_planning": version("unified-planning"),
+    }
+
+
+def _fmt(value: float | None, unit: str = "s") -> str:
+    return "—" if value is None else f"{value:.2f}{unit}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--limit", type=float, default=150.0, help="seconds per solve")
+    parser.add_argument("--steps", default=",".join(STEPS))
+    parser.add_argument("--models", default=",".join(MODELS))
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    steps = args.steps.split(",")
+    models = args.models.split(",")
+    started = time.perf_counter()
+    runs: dict[str, dict[str, list[Run]]] = {m: {s: [] for s in steps} for m in models}
+    for _ in range(args.runs):  # interleaved, so drift hits every configuration alike
+        for step in steps:
+            for model in models:
+                run = solve_once(step, model, args.limit)
+                runs[model][step].append(run)
+                print(
+                    f"  {model:9} {step}: {run.status}, makespan {run.makespan}, "
+                    f"best at {_fmt(run.best)}, ended at {_fmt(run.end)}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    table: dict[str, dict[str, dict[str, Any]]] = {}
+    for model in models:
+        for step in steps:
+            rs = runs[model][step]
+            table.setdefault(model, {})[step] = {
+                "status": sorted({r.status for r in rs}),
+                "makespan": median([r.makespan for r in rs]),
+                "first": median([r.first for r in rs]),
+                "best": median([r.best for r in rs]),
+                "proof": median([r.end for r in rs if r.status == "optimal"]),
+                "end": median([r.end for r in rs]),
+                "depth": depth_bound(pipeline.load_mission(_mission(step))),
+                "runs": [asdict(r) for r in rs],
+            }
+    ratios: dict[str, Any] = {}
+    if {"natural", "optimized"} <= set(models):
+        for step in steps:
+            nat, opt = table["natural"][step], table["optimized"][step]
+            ratios[step] = {
+                key: (nat[key] / opt[key]) if nat[key] and opt[key] else None
+                for key in ("first", "best", "end")
+            }
+    overhead: dict[str, float | None] = {}
+    if "optimized" in models:
+        every = [r for s in steps for r in runs["optimized"][s]]
+        for key in ("mission", "render", "parse", "check", "convert", "solve"):
+            overhead[key] = median([r.overhead.get(key) for r in every])
+    wall = {step: cli_wall_time(step) for step in steps}
+    throughput = parse_throughput()
+    report = {
+        "machine": machine(),
+        "runs_per_configuration": args.runs,
+        "limit_s": args.limit,
+        "table": table,
+        "ratios": ratios,
+        "overhead_optimized": overhead,
+        "cli_wall_s": wall,
+        "parse": throughput,
+        "paper": PAPER,
+        "total_s": time.perf_counter() - started,
+    }
+    if args.json:
+        print(json.dumps(report, indent=2, default=str))
+    else:
+        print(render(report))
+    return 0
+
+
+def render(report: dict[str, Any]) -> str:
+    m = report["machine"]
+    lines = [
+        f"hanml bench, {m['date']}: {m['cores']} cores, {m['cpu']}; Python {m['python']}, "
+        f"up-aries {m['up_aries']}, unified-planning {m['unified_planning']}",
+        f"{report['runs_per_configuration']} runs per configuration (medians), anytime mode at "
+        f"the mission's depth bound, {report['limit_s']:g} s limit per solve",
+        "",
+        f"{'model':10} {'step':6} {'depth':>5} {'makespan':>9} {'first plan':>11} "
+        f"{'best plan':>10} {'proof':>8}  status",
+    ]
+    for model, steps in report["table"].items():
+        for step, row in steps.items():
+            lines.append(
+                f"{model:10} {step:6} {row['depth']:>5} {_fmt(row['makespan'], ''):>9} "
+                f"{_fmt(row['first']):>11} {_fmt(row['best']):>10} {_fmt(row['proof']):>8}  "
+                f"{', '.join(row['status'])}"
+            )
+    if report["ratios"]:
+        lines += ["", "natural / optimized (same runs)   first plan   best plan   end of search"]
+        for step, r in report["ratios"].items():
+            cells = [_fmt(r[k], "x") for k in ("first", "best", "end")]
+            lines.append(f"  {step:32} {cells[0]:>10} {cells[1]:>11} {cells[2]:>15}")
+    if report["overhead_optimized"]:
+        lines += ["", "hanml's own time, optimized model (median per run):"]
+        lines.append(
+            "  " + ", ".join(f"{k} {_fmt(v)}" for k, v in report["overhead_optimized"].items())
+        )
+    lines += ["", "`hanml plan STEP` wall time (start-up included):"]
+    lines.append("  " + ", ".join(f"{s} {_fmt(t)}" for s, t in report["cli_wall_s"].items()))
+    p = report["parse"]
+    lines += [""]
+    if "skipped" in p:
+        lines.append(f"parse throughput: skipped ({p['skipped']})")
+    else:
+        lines.append(
+            f"parse throughput on {p['files']} UP corpus files ({p['characters']} chars): "
+            f"hanml {p['hanml_chars_per_s'] / 1000:.0f}k chars/s, UP ANMLReader "
+            f"{p['up_chars_per_s'] / 1000:.0f}k chars/s: {p['speedup']:.1f}x"
+        )
+        if p["up_rejects"]:
+            lines.append(f"  (UP's reader rejects, left out: {', '.join(p['up_rejects'])})")
+    lines += ["", f"total {report['total_s']:.0f} s"]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
