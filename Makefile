@@ -28,7 +28,7 @@ format: $(STAMP) ## apply ruff's formatting and safe fixes
 	$(VENV)/bin/ruff format toolchain tests bench
 
 plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
-	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized --mode optimal --max-depth 6
+	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized
 
 test: lint ## lint, then run the test suite
 	$(VENV)/bin/pytest

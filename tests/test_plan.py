@@ -164,6 +164,16 @@ def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     assert raw.startswith("actions:\n") and "decomposition:" in raw and "freedom" in raw
 
 
+def test_the_depth_bound_comes_from_the_mission() -> None:
+    from toolchain.render.cohoma import depth_bound
+
+    bounds = [depth_bound(load_mission(STEPS / f"{s}.toml")) for s in ("step1", "step2", "step3")]
+    assert bounds == [6, 7, 7]
+    job = pipeline.plan([STEPS / "step1.toml"], timeout=60)  # the defaults: anytime, bound
+    assert job.result.mode == "anytime" and job.result.depth == 6
+    assert job.result.status == "optimal" and abs(job.operator.makespan - 28) <= 1
+
+
 def test_planning_files_directly() -> None:
     files = [ROOT / "domains/cohoma/optimized.anml", STEPS / "step1.optimized.anml"]
     job = pipeline.plan(files, mode="optimal", max_depth=6, timeout=60)
