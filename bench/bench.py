@@ -55,7 +55,7 @@ def _mission(step: str) -> Path:
     return ROOT / "problems" / "cohoma" / f"{step}.toml"
 
 
-def solve_once(step: str, model: str, limit: float) -> Run:
+def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | None = None) -> Run:
     """One anytime solve at the mission's depth bound, with the overhead split."""
     from toolchain.convert import convert
     from toolchain.solve import solve
@@ -71,7 +71,7 @@ def solve_once(step: str, model: str, limit: float) -> Run:
 
     mission = pipeline.load_mission(_mission(step))
     lap("mission")
-    domain, problem = render_model(mission, model, str(_mission(step)))  # type: ignore[arg-type]
+    domain, problem = render_model(mission, model, str(_mission(step)), tight)  # type: ignore[arg-type]
     lap("render")
     parsed = parse_sources([("domain", domain), ("problem", problem)])
     lap("parse")
@@ -185,7 +185,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", default=",".join(STEPS))
     parser.add_argument("--models", default=",".join(MODELS))
     parser.add_argument("--json", action="store_true")
+    parser.add_argument(
+        "--ablation",
+        action="store_true",
+        help="instead: the optimized model with each tightening switched off in turn",
+    )
     args = parser.parse_args(argv)
+    if args.ablation:
+        return ablation(args.steps.split(","), args.runs, args.limit, args.json)
     steps = args.steps.split(",")
     models = args.models.split(",")
     started = time.perf_counter()
@@ -246,6 +253,39 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(report, indent=2, default=str))
     else:
         print(render(report))
+    return 0
+
+
+def ablation(steps: list[str], runs: int, limit: float, as_json: bool) -> int:
+    """The effect of each tightening of the optimized model (docs/model.md)."""
+    from toolchain.render.cohoma import TIGHTENINGS
+
+    configs: dict[str, tuple[str, ...]] = {"paper's optimized": (), "all tightenings": TIGHTENINGS}
+    for name in TIGHTENINGS:
+        configs[f"all but {name}"] = tuple(t for t in TIGHTENINGS if t != name)
+    rows: dict[str, dict[str, Any]] = {}
+    for label, tight in configs.items():
+        for step in steps:
+            rs = [solve_once(step, "optimized", limit, tight) for _ in range(runs)]
+            rows.setdefault(label, {})[step] = {
+                "makespan": median([r.makespan for r in rs]),
+                "best": median([r.best for r in rs]),
+                "end": median([r.end for r in rs]),
+                "status": sorted({r.status for r in rs}),
+            }
+            print(f"  {label}, {step}: {rows[label][step]}", file=sys.stderr, flush=True)
+    if as_json:
+        print(json.dumps({"machine": machine(), "ablation": rows}, indent=2))
+        return 0
+    m = machine()
+    print(f"ablation, {m['date']}, {m['cores']} cores, {m['cpu']}; {runs} runs, medians")
+    print(f"{'configuration':34} " + " ".join(f"{s:>26}" for s in steps))
+    for label, by_step in rows.items():
+        cells = [
+            f"{_fmt(r['makespan'], '')} best {_fmt(r['best'])} end {_fmt(r['end'])}"
+            for r in by_step.values()
+        ]
+        print(f"{label:34} " + " ".join(f"{c:>26}" for c in cells))
     return 0
 
 
