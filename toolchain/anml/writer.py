@@ -30,7 +30,8 @@ Canonical layout
   and the comparisons (non-associative); ``-`` directly before a number is part of the
   number, so ``Op("neg", (Lit(1),))`` writes ``-(1)`` and ``Lit(-1)`` writes ``-1``;
 * zero-arity references have no parentheses (``moving``), task references always have
-  them (``s1 : go();``, ``refines go()``).
+  them (``s1 : go();``, ``refines go()``); a subtask without a label (only other front
+  ends make one) gets a fresh one, ``t1``, ``t2``...
 
 Numbers: an ``int`` writes as digits, a ``Fraction`` as a decimal that reads back as the
 same ``Fraction`` and is never taken for an int (``5.0``, ``0.25``). A fraction with no
