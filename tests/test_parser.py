@@ -266,3 +266,13 @@ def test_semantic_shape_errors_are_collected() -> None:
         "an effect needs a time",
         "duplicate declaration of type 'T' (first declared at y.anml:2:6)",
     ]
+
+
+def test_a_goal_cannot_assign() -> None:
+    assert errors("goal [end] x := 1;\n") == (
+        "x.anml:1:1: error: a goal cannot assign a value\n"
+        "   1 | goal [end] x := 1;\n"
+        "     | ^^^^^^^^^^^^^^^^^\n"
+        "  hint: a goal is a condition, e.g. 'goal [end] loc(H) == L8;'"
+    )
+    assert parse_text("goal [end] x;").problem.init.conditions[0].expr == Ref("x")

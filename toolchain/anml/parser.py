@@ -409,6 +409,18 @@ class _Builder(Transformer[Token, Model]):
         return self._timed(interval, item, self._span(meta))
 
     @v_args(meta=True)
+    def goal_timed(self, meta: Meta, children: list[Any]) -> list[Piece]:
+        interval, item = children
+        if _is_effect_like(item):
+            self._error(
+                self._span(meta),
+                "a goal cannot assign a value",
+                "a goal is a condition, e.g. 'goal [end] loc(H) == L8;'",
+            )
+            return []
+        return self._timed(interval, item, self._span(meta))
+
+    @v_args(meta=True)
     def timed_block(self, meta: Meta, children: list[Any]) -> list[Piece]:
         interval, *items = children
         pieces: list[Piece] = []
