@@ -207,6 +207,101 @@ def plan(
         sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
 
 
+def _report_next(job: pipeline.NextMission) -> None:
+    for line in job.changes:
+        _err(f"  {line}")
+    for line in job.notes:
+        _err(f"note: {line}")
+    _err(f"wrote {job.path} ({job.mission.name})")
+
+
+NextOut = Annotated[Path, typer.Option("--out", "-o", help="The next mission (a new file).")]
+NextName = Annotated[
+    str | None, typer.Option("--name", help="The next mission's name (default: step N+1).")
+]
+OverwriteNext = Annotated[
+    bool, typer.Option("--force", help="Overwrite an existing -o file (never an input).")
+]
+
+
+@app.command()
+@guarded
+def replan(
+    mission: Annotated[Path, typer.Argument(help="The mission the last plan was made for.")],
+    events: Annotated[Path, typer.Argument(help="The events the operator validated (TOML).")],
+    out: NextOut,
+    name: NextName = None,
+    force: OverwriteNext = False,
+    then_plan: Annotated[
+        bool, typer.Option("--plan", help="Then plan the next mission and print the plan.")
+    ] = False,
+    model: Annotated[
+        str, typer.Option("--model", "-m", help="With --plan: natural or optimized.")
+    ] = "optimized",
+    mode: Annotated[
+        str, typer.Option("--mode", help="With --plan: first, optimal or anytime.")
+    ] = "anytime",
+    timeout: Annotated[
+        float | None, typer.Option("--timeout", help="With --plan: seconds for Aries.")
+    ] = None,
+    max_depth: Annotated[
+        int | None, typer.Option("--max-depth", help="With --plan: decomposition depth bound.")
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="With --plan: the JSON document.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")] = False,
+) -> None:
+    """Apply EVENTS to MISSION and write the next mission (and plan it with --plan)."""
+    from toolchain import present
+
+    job = pipeline.replan(mission, events, out, name=name, force=force)
+    _report_next(job)
+    if not then_plan:
+        return
+    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
+        planned = pipeline.plan(
+            [job.path], model=model, mode=mode, timeout=timeout, max_depth=max_depth,
+            on_plan=on_plan,
+        )  # fmt: skip
+    if as_json:
+        sys.stdout.write(present.json_text(planned.operator, planned.plan))
+    else:
+        sys.stdout.write(present.text(planned.operator, f"Plan for {planned.title}"))
+
+
+@app.command()
+@guarded
+def advance(
+    mission: Annotated[Path, typer.Argument(help="The mission the plan was made for.")],
+    plan_json: Annotated[Path, typer.Argument(help="The plan: `hanml plan --json` output.")],
+    until: Annotated[float, typer.Option("--until", help="Minutes from the plan's start (≥ 0).")],
+    out: NextOut,
+    name: Annotated[
+        str | None, typer.Option("--name", help="A new name (default: the mission's).")
+    ] = None,
+    force: OverwriteNext = False,
+) -> None:
+    """Write the mission's state once the plan has run until minute T (--until)."""
+    _report_next(pipeline.advance(mission, plan_json, until, out, name=name, force=force))
+
+
+@app.command()
+@guarded
+def show(
+    mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
+    plan_json: Annotated[
+        Path | None, typer.Argument(help="Its plan: what 'hanml plan --json' prints.")
+    ] = None,
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="The report: .html (a page) or .svg.")
+    ] = Path("report.html"),
+    force: Annotated[bool, typer.Option("--force", help="Overwrite an existing -o file.")] = False,
+) -> None:
+    """Draw the mission's map (and the plan's timelines) into a self-contained report."""
+    _err(f"wrote {pipeline.show(mission, plan_json, out, force)}")
+
+
 def main() -> None:
     app()
 

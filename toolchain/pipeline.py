@@ -18,6 +18,7 @@ from toolchain.plan import Plan
 from toolchain.simplify import OperatorPlan
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
+    from toolchain.mission.events import Events
     from toolchain.solve import SolveResult
 
 ANML_SUFFIXES = (".anml",)
@@ -498,3 +499,296 @@ def convert_files(
         raise HanmlError(refused)
     _write_all_atomic(changed)
     return list(changed)
+
+
+# ------------------------------------------------------------------------ replanning
+
+
+@dataclass(frozen=True)
+class NextMission:
+    """The next mission, written by :func:`replan` or :func:`advance`: what changed, and
+    notes for the operator (an edge explored again, actions still running)."""
+
+    path: Path
+    mission: Mission
+    changes: tuple[str, ...]
+    notes: tuple[str, ...] = ()
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return a.resolve() == b.resolve()
+
+
+def _check_next_output(out: Path, inputs: dict[str, Path], force: bool) -> None:
+    """Never the inputs (not even with --force); an existing file only with --force."""
+    for what, path in inputs.items():
+        if _same_file(out, path):
+            raise HanmlError(
+                [
+                    Diagnostic(
+                        None,
+                        f"{out} is the {what}; not overwritten (nothing was written)",
+                        "write the next mission to a new file with -o: inputs are never "
+                        "overwritten, even with --force",
+                    )
+                ]
+            )
+    if out.is_dir():
+        raise HanmlError(
+            [Diagnostic(None, f"{out} is a directory", "-o names the next mission's file")]
+        )
+    if out.exists() and not force:
+        raise HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"{out} exists; not overwritten (nothing was written)",
+                    "pass --force to overwrite it, or choose another file with -o",
+                )
+            ]
+        )
+
+
+def _write_next(out: Path, mission: Mission, header: Sequence[str]) -> None:
+    text = "".join(f"# {line}\n" for line in header) + "\n" + mission_io.to_toml(mission)
+    write_atomic(out, text)
+
+
+def load_events(path: str | Path) -> Events:
+    """A well-formed events file (not yet checked against a mission)."""
+    from toolchain.mission.events import EventsError
+    from toolchain.mission.events import load_events as read
+
+    try:
+        return read(path)
+    except EventsError as error:
+        raise HanmlError([_mission_diagnostic(e) for e in error.errors]) from None
+
+
+def replan(
+    mission_path: str | Path,
+    events_path: str | Path,
+    out: str | Path,
+    *,
+    name: str | None = None,
+    force: bool = False,
+) -> NextMission:
+    """Apply an events file to a mission and write the next mission to ``out`` (never over
+    an input; over an existing file only with ``force``). Nothing is written on error."""
+    from toolchain.mission.events import EventsError, apply_events
+
+    target = Path(out)
+    inputs = {"input mission": Path(mission_path), "events file": Path(events_path)}
+    _check_next_output(target, inputs, force)
+    mission = load_mission(mission_path)
+    events = load_events(events_path)
+    try:
+        applied = apply_events(mission, events, name)
+    except EventsError as error:
+        raise HanmlError([_mission_diagnostic(e) for e in error.errors]) from None
+    header = [
+        f"{applied.mission.name}: made by `hanml replan {mission_path} {events_path}`.",
+        "Format: docs/mission.md.",
+    ]
+    _write_next(target, applied.mission, header)
+    return NextMission(target, applied.mission, applied.changes, applied.notes)
+
+
+def _json_problem(path: Path, where: str, message: str) -> HanmlError:
+    return HanmlError(
+        [
+            Diagnostic(
+                None,
+                f"{path}: {where}: {message}" if where else f"{path}: {message}",
+                "PLAN.json is what `hanml plan MISSION.toml --json` prints (docs/plan.md)",
+            )
+        ]
+    )
+
+
+def _json_number(value: object) -> Fraction | None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    return Fraction(str(value))
+
+
+def load_plan_json(path: str | Path) -> tuple[Plan, Fraction]:
+    """The raw plan of a ``hanml plan --json`` document (its ``plan`` part, else the actions
+    behind the operator steps) and the minutes per time unit; problems are clear errors."""
+    import json
+
+    from toolchain.plan import plan_from_json
+
+    file = Path(path)
+    try:
+        text = file.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise HanmlError(f"cannot read {file}: {error}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        span = Span(str(file), error.lineno, error.colno, error.lineno, error.colno + 1)
+        raise HanmlError([Diagnostic(span, f"invalid JSON: {error.msg}")]) from None
+    if not isinstance(data, dict):
+        raise _json_problem(file, "", "expected a JSON object")
+    unit = _json_number(data.get("unit_minutes", 1))
+    if unit is None or unit <= 0:
+        raise _json_problem(file, "unit_minutes", "expected a positive number")
+    raw: list[tuple[str, object]]
+    if "plan" in data:
+        part = data["plan"]
+        actions = part.get("actions") if isinstance(part, dict) else None
+        if not isinstance(actions, list):
+            raise _json_problem(file, "plan", "expected an object with an array 'actions'")
+        raw = [(f"plan.actions[{i}]", a) for i, a in enumerate(actions)]
+    elif isinstance(data.get("vehicles"), list):
+        raw = []
+        for i, vehicle in enumerate(data["vehicles"]):
+            steps = vehicle.get("steps") if isinstance(vehicle, dict) else None
+            if not isinstance(steps, list):
+                raise _json_problem(file, f"vehicles[{i}]", "expected an object with 'steps'")
+            for j, step in enumerate(steps):
+                behind = step.get("actions") if isinstance(step, dict) else None
+                if not isinstance(behind, list):
+                    where = f"vehicles[{i}].steps[{j}]"
+                    raise _json_problem(file, where, "expected an object with 'actions'")
+                raw += [(f"vehicles[{i}].steps[{j}].actions[{k}]", a) for k, a in enumerate(behind)]
+    else:
+        raise _json_problem(file, "", "no 'plan' (nor 'vehicles'): not a plan document")
+    checked = []
+    for where, action in raw:
+        if not isinstance(action, dict):
+            raise _json_problem(file, where, "expected an object")
+        for key in ("name", "args", "start", "end"):
+            if key not in action:
+                raise _json_problem(file, where, f"missing key '{key}'")
+        start, end = _json_number(action["start"]), _json_number(action["end"])
+        if not isinstance(action["name"], str):
+            raise _json_problem(file, f"{where}.name", "expected a string")
+        args = action["args"]
+        if not (isinstance(args, list) and all(isinstance(a, str) for a in args)):
+            raise _json_problem(file, f"{where}.args", "expected an array of strings")
+        if start is None or end is None or end < start:
+            raise _json_problem(file, where, "expected numbers 'start' ≤ 'end'")
+        checked.append({**action, "id": where})  # ids only name the action in messages
+    return plan_from_json({"actions": checked}), unit
+
+
+def advance(
+    mission_path: str | Path,
+    plan_path: str | Path,
+    until: Fraction | float,
+    out: str | Path,
+    *,
+    name: str | None = None,
+    force: bool = False,
+) -> NextMission:
+    """The mission after the plan (``hanml plan --json``) has run until minute ``until``,
+    written to ``out`` (the rules are in toolchain/mission/advance.py and docs/mission.md)."""
+    from toolchain.mission.advance import Activity, AdvanceError
+    from toolchain.mission.advance import advance as run
+    from toolchain.plan import fmt_time
+    from toolchain.simplify import clean_times
+
+    minute = until if isinstance(until, Fraction) else Fraction(str(until))
+    if minute < 0:
+        raise HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"--until must be a minute ≥ 0, got {fmt_time(minute)}",
+                    "--until T: minutes from the plan's start",
+                )
+            ]
+        )
+    target = Path(out)
+    inputs = {"input mission": Path(mission_path), "plan file": Path(plan_path)}
+    _check_next_output(target, inputs, force)
+    mission = load_mission(mission_path)
+    plan_, unit = load_plan_json(plan_path)
+    if unit != mission.units.time:
+        raise _json_problem(
+            Path(plan_path),
+            "unit_minutes",
+            f"the plan's time unit is {unit} min, the mission's {mission.units.time} min: "
+            "not a plan of this mission",
+        )
+    activities = []
+    for action in plan_.actions:
+        start, end = clean_times(action)
+        activities.append(
+            Activity(action.name, action.arguments, start * unit, end * unit, action.id)
+        )
+    try:
+        advanced = run(mission, activities, minute, source=str(plan_path), name=name)
+    except AdvanceError as error:
+        raise HanmlError([_mission_diagnostic(e) for e in error.errors]) from None
+    notes = list(advanced.notes)
+    if minute > advanced.plan_end:
+        notes.append(
+            f"minute {fmt_time(minute)} is past the plan's end "
+            f"(minute {fmt_time(advanced.plan_end)}): "
+            "the state at its end"
+        )
+    header = [
+        f"{advanced.mission.name} at minute {fmt_time(minute)} of {plan_path}: "
+        "made by `hanml advance`.",
+        "Format: docs/mission.md.",
+    ]
+    _write_next(target, advanced.mission, header)
+    return NextMission(target, advanced.mission, advanced.changes, tuple(notes))
+
+
+# -------------------------------------------------------------------------- reports
+
+
+def show(
+    mission_path: str | Path,
+    plan_path: str | Path | None,
+    out: str | Path,
+    force: bool = False,
+) -> Path:
+    """Draw the mission's map (and the plan's timelines) into ``out`` (.html or .svg).
+
+    The plan is the JSON of ``hanml plan --json``, checked against the mission. ``out`` is
+    written atomically, never over an input, and over an existing file only with ``force``.
+    """
+    from toolchain.report import REPORT_FORMATS, read_plan
+
+    target = Path(out)
+    suffix = target.suffix.lower()
+    if suffix not in REPORT_FORMATS:
+        raise HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"{target}: unknown report format '{target.suffix}'",
+                    "name the output report.html (a page) or report.svg (one picture)",
+                )
+            ]
+        )
+    inputs = [Path(mission_path)] + ([Path(plan_path)] if plan_path is not None else [])
+    for path in inputs:
+        if target.exists() and path.exists() and os.path.samefile(target, path):
+            raise HanmlError(f"{target} is an input; not overwritten (choose another -o)")
+    if target.is_dir():
+        raise HanmlError(f"{target} is a directory; -o names the report file")
+    if target.exists() and not force:
+        raise HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"{target} exists; not overwritten",
+                    "pass --force to overwrite it, or choose another file with -o",
+                )
+            ]
+        )
+    mission = load_mission(mission_path)
+    plan = read_plan(plan_path, mission) if plan_path is not None else None
+    write_atomic(target, REPORT_FORMATS[suffix](mission, plan))
+    return target
