@@ -886,9 +886,10 @@ def _draw_legend(
 
 
 def _kind_summary(kind: Kind) -> str:
-    if not kind.robot:
-        return "humans"
-    return f"explores by {' and '.join(kind.explores)}" if kind.explores else "robot"
+    """``walk``, ``fly, explores by air``…"""
+    if kind.explores:
+        return f"{kind.move}, explores by {' and '.join(kind.explores)}"
+    return kind.move if not kind.robot else f"{kind.move}, robot"
 
 
 def _bar_style(bar: Bar, mission: Mission, vehicle: str) -> tuple[str, str, str]:
