@@ -20,7 +20,9 @@ from toolchain.mission import (
 )
 
 ROOT = Path(__file__).resolve().parent.parent
-PROBLEMS = sorted((ROOT / "problems").glob("**/*.toml"))
+PROBLEMS = sorted(
+    p for p in (ROOT / "problems").glob("**/*.toml") if not p.name.startswith("events")
+)
 COHOMA = ROOT / "problems" / "cohoma"
 
 

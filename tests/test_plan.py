@@ -151,14 +151,21 @@ def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     assert text.exit_code == 0, text.output
     lines = text.output.splitlines()
     assert lines[0] == "Plan for cohoma-step1, optimized model"
-    assert "H     04:00–28:00  H → L8 via L5" in lines
-    assert lines[-1] == "makespan 28:00 (optimal within depth 6)"
+    # several plans are optimal (the robots may explore L1–L5 from either end): the humans
+    # leave at 04:00 and arrive at 28:00 via L5, in one step or two
+    (first,) = [line for line in lines if line.startswith("H  ")]
+    assert first.startswith("H     04:00–") and ("H → L8 via L5" in first or "H → L5" in first)
+    assert "makespan 28:00 (optimal within depth 6)" in lines
     data = json.loads(runner.invoke(app, [*args, "--json"]).output)
     assert data["makespan"] == 28 and data["status"] == "optimal"
     assert [v["name"] for v in data["vehicles"]] == ["H", "uav1", "ugv1"]
-    (walk,) = data["vehicles"][0]["steps"]
-    assert walk["kind"] == "move" and walk["route"] == ["L1", "L5", "L8"]
-    assert {a["name"] for a in data["plan"]["actions"]} == {"walk", "explore_air", "explore_ground"}
+    walks = data["vehicles"][0]["steps"]
+    assert {w["kind"] for w in walks} == {"move"} and walks[-1]["end"] == 28
+    route = [walks[0]["route"][0]] + [loc for w in walks for loc in w["route"][1:]]
+    assert route == ["L1", "L5", "L8"]
+    names = {a["name"] for a in data["plan"]["actions"]}
+    assert {"walk", "explore_air", "explore_ground"} <= names
+    assert names <= {"walk", "explore_air", "explore_ground", "fly", "roll"}
     assert data["plan"]["decomposition"], "the raw plan keeps its decomposition"
     raw = runner.invoke(app, [*args, "--raw"]).output
     assert raw.startswith("actions:\n") and "decomposition:" in raw and "freedom" in raw
