@@ -189,22 +189,68 @@ def plan(
     as_json: Annotated[bool, typer.Option("--json", help="The HMI's JSON document.")] = False,
     raw: Annotated[bool, typer.Option("--raw", help="The planner's full plan.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")] = False,
+    output_format: Annotated[
+        str | None,
+        typer.Option(
+            "--format",
+            help="text, json, raw, or ipc (the IPC 2020 hierarchical plan format).",
+        ),
+    ] = None,
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
     from toolchain import present
 
+    if output_format is not None:
+        if output_format not in ("text", "json", "raw", "ipc"):
+            raise HanmlError(f"unknown --format {output_format!r} (text, json, raw or ipc)")
+        if as_json or raw:
+            raise HanmlError("choose one of --format, --json and --raw")
+        as_json, raw = output_format == "json", output_format == "raw"
     if as_json and raw:
         raise HanmlError("choose one of --json and --raw")
     with _progress(not quiet and sys.stderr.isatty()) as on_plan:
         job = pipeline.plan(
             inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
         )
-    if as_json:
+    if output_format == "ipc":
+        sys.stdout.write(pipeline.ipc_plan(job))
+    elif as_json:
         sys.stdout.write(present.json_text(job.operator, job.plan))
     elif raw:
         sys.stdout.write(present.raw_text(job.plan))
     else:
         sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
+
+
+@app.command()
+@guarded
+def convert(
+    inputs: Files,
+    to: Annotated[str, typer.Option("--to", help="The language to write: anml or hddl.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")],
+    source: Annotated[
+        str | None,
+        typer.Option("--from", help="The inputs' language (default: by suffix)."),
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Overwrite existing files in OUT.")
+    ] = False,
+    object_fluents: Annotated[
+        str | None,
+        typer.Option(
+            "--object-fluents",
+            help="HDDL: predicates or functions (default: functions from HDDL, else predicates).",
+        ),
+    ] = None,
+) -> None:
+    """Translate a domain (and a problem) between ANML and HDDL: OUT/domain.EXT, OUT/problem.EXT."""
+    written = pipeline.convert_files(
+        inputs, to, out, source=source, force=force, object_fluents=object_fluents
+    )
+    for path in written:
+        _err(f"wrote {path}")
+    if not written:
+        _err(f"the files in {out} are up to date")
 
 
 def _report_next(job: pipeline.NextMission) -> None:

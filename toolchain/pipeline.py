@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model, Span
@@ -93,7 +94,7 @@ def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
 
 
 def summary(model: Model) -> str:
-    d, p = model.domain, model.problem
+    d = model.domain
     counts = [
         (len(d.types), "type"),
         (len(d.fluents), "fluent"),
@@ -355,10 +356,22 @@ def _hddl_name(stem: str, default: str) -> str:
 
 
 def converted(
-    model: Model, to: str, sources: Sequence[Path], source_language: str
+    model: Model,
+    to: str,
+    sources: Sequence[Path],
+    source_language: str,
+    object_fluents: str | None = None,
 ) -> dict[str, str]:
     """The files of ``model`` in language ``to``: ``domain.EXT``, and ``problem.EXT`` when
-    the model has a problem. What the language cannot say is a HanmlError."""
+    the model has a problem. What the language cannot say is a HanmlError.
+
+    ``object_fluents`` (HDDL): ``predicates`` (the value as a last argument, what IPC
+    planners read) or ``functions`` (PDDL 3.1 object functions); by default functions from
+    HDDL (where they were functions: the model is kept), predicates from ANML."""
+    if object_fluents not in (None, "predicates", "functions"):
+        raise HanmlError(
+            f"unknown object fluent encoding {object_fluents!r} (predicates or functions)"
+        )
     if to not in TARGET_SUFFIX:
         raise HanmlError(f"unknown target language {to!r} (choose anml or hddl)")
     ext = TARGET_SUFFIX[to]
@@ -373,10 +386,11 @@ def converted(
             return files
         from toolchain.hddl import writer as hddl
 
-        # HDDL can only say object fluents as PDDL 3.1 object functions: keep them so; from
-        # ANML write predicates (what IPC planners read)
         fluents: Literal["predicates", "functions"] = (
-            "functions" if source_language == "hddl" else "predicates"
+            "functions"
+            if object_fluents == "functions"
+            or (object_fluents is None and source_language == "hddl")
+            else "predicates"
         )
         domain = _hddl_name(sources[0].stem, "domain")
         files = {f"domain{ext}": hddl.write_domain(model, domain, object_fluents=fluents)}
@@ -392,8 +406,7 @@ def converted(
                 Diagnostic(
                     None,
                     f"cannot write {' + '.join(map(str, sources))} as {to.upper()}: {error}",
-                    f"change the model so that {to.upper()} can say it, "
-                    "or keep it in its language",
+                    f"change the model so that {to.upper()} can say it, or keep it in its language",
                 )
             ]
         ) from None
@@ -415,7 +428,10 @@ def _check_converted(files: dict[str, str], to: str) -> None:
     errors = [d for d in check(model) if d.severity == "error"]
     if errors:
         raise HanmlError(
-            [Diagnostic(None, f"the converted {to.upper()} does not check (a writer bug):"), *errors]
+            [
+                Diagnostic(None, f"the converted {to.upper()} does not check (a writer bug):"),
+                *errors,
+            ]
         )
 
 
@@ -451,6 +467,7 @@ def convert_files(
     *,
     source: str | None = None,
     force: bool = False,
+    object_fluents: str | None = None,
 ) -> list[Path]:
     """Translate planning files (a domain, then a problem) into ``to`` (anml or hddl).
 
@@ -464,7 +481,7 @@ def convert_files(
         raise HanmlError("no input files")
     language = input_language(paths, source)
     model = load(paths, language)
-    files = converted(model, to, paths, language)
+    files = converted(model, to, paths, language, object_fluents)
     _check_converted(files, to)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
