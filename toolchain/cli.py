@@ -142,6 +142,37 @@ def render(
         _err(f"{out}/domain.anml and {out}/problem.anml are up to date")
 
 
+def _require_valid(job: pipeline.PlanJob, raw: bool = False) -> None:
+    """A planner plan the independent validator rejects is never shown as a plan: the
+    violations go to stderr and the exit code is EXIT_INVALID_PLAN (8); with --raw the
+    planner's plan is printed first, for whoever debugs it."""
+    if not job.violations:
+        return
+    from toolchain import present
+    from toolchain.validate import EXIT_INVALID_PLAN
+
+    if raw:
+        sys.stdout.write(present.raw_text(job.plan))
+    count = len(job.violations)
+    _err(f"error: the planner's plan is invalid ({count} violation{'s' if count > 1 else ''}):")
+    for violation in job.violations[:10]:
+        _err(f"  - {violation.message}")
+    if count > 10:
+        _err(f"  ... and {count - 10} more")
+    _err("  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan")
+    raise typer.Exit(EXIT_INVALID_PLAN)
+
+
+def _say_validated(job: pipeline.PlanJob) -> None:
+    """The validator's verdict, as the last line of the plan."""
+    if job.validation is None:
+        return
+    line = "validated: the plan is valid"
+    if not job.validation.hierarchy_checked and job.validation.notes:
+        line += f" ({job.validation.notes[0]})"
+    print(line)
+
+
 @contextmanager
 def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | None]:
     """A live line on stderr (elapsed time, best makespan so far) while Aries works."""
@@ -212,6 +243,7 @@ def plan(
         job = pipeline.plan(
             inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
         )
+    _require_valid(job, raw=raw)
     if output_format == "ipc":
         sys.stdout.write(pipeline.ipc_plan(job))
     elif as_json:
@@ -220,6 +252,8 @@ def plan(
         sys.stdout.write(present.raw_text(job.plan))
     else:
         sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
+    if not (as_json or output_format == "ipc"):  # JSON: "validated"; IPC: a strict format
+        _say_validated(job)
 
 
 @app.command()
@@ -310,10 +344,13 @@ def replan(
             [job.path], model=model, mode=mode, timeout=timeout, max_depth=max_depth,
             on_plan=on_plan,
         )  # fmt: skip
+    _require_valid(planned)
     if as_json:
         sys.stdout.write(present.json_text(planned.operator, planned.plan))
     else:
         sys.stdout.write(present.text(planned.operator, f"Plan for {planned.title}"))
+    if not as_json:
+        _say_validated(planned)
 
 
 @app.command()
@@ -346,6 +383,43 @@ def show(
 ) -> None:
     """Draw the mission's map (and the plan's timelines) into a self-contained report."""
     _err(f"wrote {pipeline.show(mission, plan_json, out, force)}")
+
+
+@app.command()
+@guarded
+def validate(
+    inputs: Annotated[
+        list[Path],
+        typer.Argument(help="MISSION.toml PLAN, or DOMAIN PROBLEM PLAN (PLAN: JSON or text)."),
+    ],
+    model: Annotated[
+        str | None,
+        typer.Option("--model", "-m", help="For a mission: the model (default: the plan's)."),
+    ] = None,
+    show_all: Annotated[bool, typer.Option("--all", help="Print every violation.")] = False,
+) -> None:
+    """Check a plan independently of the planner: exit 0 when valid, 1 when not."""
+    from toolchain.present import clock
+
+    if len(inputs) < 2:
+        raise HanmlError("validate takes MISSION.toml PLAN, or DOMAIN PROBLEM PLAN")
+    job = pipeline.validate_plan(inputs[:-1], inputs[-1], model)
+    report = job.report
+    for note in report.notes:
+        print(f"note: {note}")
+    if report.valid:
+        count = report.actions
+        makespan = clock(report.makespan * job.minutes_per_unit)
+        print(f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}")
+        return
+    violations = report.violations
+    shown = violations if show_all or len(violations) <= 12 else violations[:10]
+    print(f"invalid: {len(violations)} violation{'s' if len(violations) != 1 else ''}")
+    for violation in shown:
+        print(f"  - {violation.message}")
+    if len(shown) < len(violations):
+        print(f"  ... and {len(violations) - len(shown)} more (--all prints them)")
+    raise typer.Exit(1)
 
 
 def main() -> None:

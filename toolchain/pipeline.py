@@ -21,6 +21,7 @@ from toolchain.simplify import OperatorPlan
 if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.mission.events import Events
     from toolchain.solve import SolveResult
+    from toolchain.validate import Report, Violation
 
 ANML_SUFFIXES = (".anml",)
 HDDL_SUFFIXES = (".hddl",)
@@ -256,6 +257,12 @@ class PlanJob:
     operator: OperatorPlan
     model: Model | None = None
     """The model that was solved (the IPC writer reads its HDDL spellings)."""
+    validation: Report | None = None
+    """The independent validator's verdict on the plan (toolchain.validate)."""
+
+    @property
+    def violations(self) -> tuple[Violation, ...]:
+        return self.validation.violations if self.validation is not None else ()
 
 
 def planning_model(
@@ -321,9 +328,15 @@ def plan(
     assert result.plan is not None
     vehicles = [v.name for v in mission.vehicles] if mission is not None else []
     mpu = mission.units.time if mission is not None else Fraction(1)
-    info = {"status": result.status, "optimality": _verdict(result)}
+    from toolchain.validate import check_plan
+
+    validation = check_plan(checked, result.plan, minutes_per_unit=mpu)
+    info: dict[str, object] = {"status": result.status, "optimality": _verdict(result)}
+    if mission is not None:
+        info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
+    info["validated"] = validation.valid
     operator = simplify(result.plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
-    return PlanJob(title, result, result.plan, operator, checked)
+    return PlanJob(title, result, result.plan, operator, checked, validation)
 
 
 def _verdict(result: SolveResult) -> str:
@@ -342,6 +355,90 @@ def ipc_plan(job: PlanJob) -> str:
         return write_ipc(job.plan, job.model)
     except ValueError as error:
         raise HanmlError(f"the plan cannot be written in the IPC format: {error}") from None
+
+
+# ------------------------------------------------------------------------ validation
+
+
+@dataclass(frozen=True)
+class ValidationJob:
+    """A plan file checked by the independent validator (toolchain.validate)."""
+
+    title: str
+    plan: Plan
+    report: Report
+    minutes_per_unit: Fraction
+
+
+def validate_plan(
+    inputs: Sequence[str | Path], plan_path: str | Path, model: str | None = None
+) -> ValidationJob:
+    """Check a plan file (``hanml plan --json``, or ``START: name(args) [D]`` lines) against
+    a mission (rendered with ``model``, else the model the JSON records, else optimized) or
+    planning files. The rules are in docs/validate.md."""
+    from dataclasses import replace
+
+    from toolchain.validate import Violation, check_plan
+    from toolchain.validate.reading import read_plan
+
+    document = read_plan(plan_path)
+    chosen = model or document.model or "optimized"
+    checked, title, mission = planning_model(inputs, chosen)
+    unit = document.minutes_per_unit
+    if mission is not None:
+        if unit is not None and unit != mission.units.time:
+            raise HanmlError(
+                f"{plan_path}: the plan's time unit is {unit} min, the mission's "
+                f"{mission.units.time} min: not a plan of this mission"
+            )
+        unit = mission.units.time
+    plan_ = document.plan
+    notes = list(document.notes)
+    if document.format == "text":
+        plan_, renamed = _match_case(checked, plan_)
+        if renamed:
+            notes.append(f"names matched ignoring case: {', '.join(renamed)}")
+    if model is not None and document.model is not None and model != document.model:
+        notes.append(f"the plan was made with the {document.model} model; checked with {model}")
+    report = check_plan(checked, plan_, minutes_per_unit=unit or Fraction(1))
+    problems = tuple(Violation("document", p) for p in document.problems)
+    report = replace(
+        report, violations=problems + report.violations, notes=tuple(notes) + report.notes
+    )
+    return ValidationJob(title, plan_, report, unit or Fraction(1))
+
+
+def _match_case(model: Model, plan_: Plan) -> tuple[Plan, list[str]]:
+    """IPC plans are often lower case: names unknown as written but matching one action or
+    object ignoring case are read as that one."""
+    from dataclasses import replace
+
+    def index(names: Sequence[str]) -> dict[str, str]:
+        lower: dict[str, list[str]] = {}
+        for name in names:
+            lower.setdefault(name.lower(), []).append(name)
+        return {k: v[0] for k, v in lower.items() if len(v) == 1}
+
+    action_names = {a.name for a in model.domain.actions}
+    object_names = {o.name for o in model.objects}
+    actions_ci, objects_ci = index(sorted(action_names)), index(sorted(object_names))
+    renamed: dict[str, str] = {}
+
+    def fix(name: str, known: set[str], lookup: dict[str, str]) -> str:
+        if name in known or name.lower() not in lookup:
+            return name
+        renamed[name] = lookup[name.lower()]
+        return lookup[name.lower()]
+
+    actions = tuple(
+        replace(
+            a,
+            name=fix(a.name, action_names, actions_ci),
+            arguments=tuple(fix(x, object_names, objects_ci) for x in a.arguments),
+        )
+        for a in plan_.actions
+    )
+    return Plan(actions, plan_.decomposition), [f"{k} as {v}" for k, v in sorted(renamed.items())]
 
 
 # ------------------------------------------------------------------------ conversion
