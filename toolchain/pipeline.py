@@ -103,7 +103,7 @@ def summary(model: Model) -> str:
         (len(d.actions), "action"),
         (len(d.tasks), "task"),
         (len(d.methods), "method"),
-        (len(p.objects), "object"),
+        (len(model.objects), "object"),
     ]
     return ", ".join(f"{n} {word}{'' if n == 1 else 's'}" for n, word in counts)
 
