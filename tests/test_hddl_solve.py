@@ -77,6 +77,7 @@ UNSOLVED = {
     "2020-to-Blocksworld-HPDDL": "no plan within 60 s",
     "2020-to-Logistics-Learned-ECAI-16": "no plan within 60 s",
     "2020-to-Minecraft-Player": "no plan within 60 s",
+    "2020-to-Minecraft-Regular": "at the limit: solved once in 57 s, no plan within 60 s once",
     "2020-to-Multiarm-Blocksworld": "no plan within 60 s",
     "2020-to-Woodworking": "Aries: no plan exists (an atom deleted and added by one action "
     "is a conflict in the chronicle model, not 'add wins' as in PDDL)",

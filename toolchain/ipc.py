@@ -27,7 +27,6 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from fractions import Fraction
 from pathlib import Path
 
 from toolchain.chronicles.model import Model, Span
@@ -158,7 +157,7 @@ def write_ipc(plan: Plan, model: Model | None = None) -> str:
     out: list[str] = []
     if any(a.duration != 0 for a in actions):
         out.append("; times (the IPC format has none): id start duration")
-        out += [f"; {number[a.id]} {_time(a.start)} {_time(a.duration)}" for a in actions]
+        out += [f"; {number[a.id]} {fmt_time(a.start)} {fmt_time(a.duration)}" for a in actions]
     out.append(BEGIN)
     for a in actions:
         out.append(_line(number[a.id], names.task(a.name), names.objects_of(a.arguments)))
@@ -188,10 +187,6 @@ def _executed_order(
 
 def _line(ident: int, name: str, args: Sequence[str]) -> str:
     return " ".join([str(ident), name, *args])
-
-
-def _time(value: Fraction) -> str:
-    return fmt_time(value)
 
 
 # ---------------------------------------------------------------------------- reading
