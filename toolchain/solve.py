@@ -86,6 +86,8 @@ class SolveResult:
     timed_out: bool = False
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
     engine_status: str = ""
+    up_plan: Any = field(default=None, repr=False, compare=False)
+    """The unified-planning plan behind ``plan`` (for UP's and Aries's own validators)."""
 
     @property
     def exit_code(self) -> int:
@@ -281,6 +283,7 @@ class _Run:
     started: float = 0.0
     best: Plan | None = None
     best_makespan: Fraction | None = None
+    best_up: Any = None
     final_status: str = ""
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
 
@@ -291,6 +294,7 @@ class _Run:
         makespan = plan.makespan
         if self.best_makespan is None or makespan < self.best_makespan:
             self.best, self.best_makespan = plan, makespan
+            self.best_up = up_result.plan
             elapsed = time.monotonic() - self.started
             self.improvements.append((makespan, elapsed))
             if self.on_plan is not None:
@@ -350,6 +354,7 @@ class _Run:
             timed_out=timed_out,
             improvements=list(self.improvements),
             engine_status=final,
+            up_plan=self.best_up,
         )
 
 

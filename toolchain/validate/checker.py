@@ -861,11 +861,10 @@ class _Checker:
         if children is not None:
             points.update(self._subtasks(chronicle, context, env, start, end, children, call, path))
         kind: ViolationKind = "goal" if chronicle.kind == "initial" else "decomposition"
-        known = children is not None
         for constraint in chronicle.constraints:
-            self._method_constraint(constraint.expr, context, env, points, call, kind, known)
+            self._method_constraint(constraint.expr, context, env, points, call, kind)
         for condition in chronicle.conditions:
-            self._method_condition(condition, context, env, points, call, kind, known)
+            self._method_condition(condition, context, env, points, call, kind)
 
     def _subtasks(
         self,
@@ -1068,11 +1067,10 @@ class _Checker:
         points: Mapping[str, int],
         call: str,
         kind: ViolationKind,
-        subtasks: bool,
     ) -> None:
         if isinstance(expr, Op) and expr.op == "and":
             for part in expr.args:
-                self._method_constraint(part, context, env, points, call, kind, subtasks)
+                self._method_constraint(part, context, env, points, call, kind)
             return
         text = write_expr(substitute(expr, context, env))
         reason = f"{call} requires {text}"
@@ -1090,10 +1088,7 @@ class _Checker:
             left = self._linear(expr.args[0], context, env, points)
             right = self._linear(expr.args[1], context, env, points)
         except _Unscheduled:
-            if not subtasks:
-                return  # a constraint on subtasks, without a decomposition
-            self.cannot(f"the temporal constraint {text} of {call}")
-            return
+            return  # a subtask without times: no decomposition, or its violation is reported
         except (EvalError, _NotLinear):
             self.cannot(f"the temporal constraint {text} of {call}")
             return
@@ -1129,7 +1124,6 @@ class _Checker:
         points: Mapping[str, int],
         call: str,
         kind: ViolationKind,
-        subtasks: bool,
     ) -> None:
         text = write_expr(substitute(condition.expr, context, env))
         interval = write_interval(condition.interval)
@@ -1145,9 +1139,7 @@ class _Checker:
             lo_var, lo_delay = self._anchor(condition.interval.start, context, env, points)
             hi_var, hi_delay = self._anchor(condition.interval.end, context, env, points)
         except _Unscheduled:
-            if subtasks:
-                self.cannot(f"the condition {text} of {call}: its interval")
-            return
+            return  # a subtask without times: no decomposition, or its violation is reported
         except EvalError as error:
             self.cannot(f"the condition {text} of {call}: {error.message}")
             return
