@@ -14,7 +14,7 @@ from toolchain.cli import app
 from toolchain.diagnostics import HanmlError
 from toolchain.render.golden import expected, goldens
 
-MISSIONS = sorted((ROOT / "problems").rglob("*.toml"))
+MISSIONS = sorted(p for p in (ROOT / "problems").rglob("*.toml") if not p.stem.startswith("events"))
 STEPS = [p for p in MISSIONS if p.parent.name == "cohoma" and p.stem.startswith("step")]
 runner = CliRunner()
 
@@ -22,8 +22,6 @@ runner = CliRunner()
 @pytest.mark.parametrize("model", ["natural", "optimized"])
 @pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
 def test_every_mission_renders_and_checks_clean(mission: Path, model: str, tmp_path: Path) -> None:
-    if mission.name.startswith("events"):
-        pytest.skip("an events file, not a mission")
     written = pipeline.render(mission, model, tmp_path)
     assert sorted(p.name for p in written) == ["domain.anml", "problem.anml"]
     result = runner.invoke(
