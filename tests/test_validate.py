@@ -193,7 +193,7 @@ def test_timed_initial_effects() -> None:
     model = with_problem("[10] lit := true;\n")
     assert validate(model, plan_of(SEEN_B, act("x", "shoot r2 B", 10, 1))) == []
     early = validate(model, plan_of(SEEN_B, act("x", "shoot r2 B", 9, 1)))
-    assert "only holds after 10:00 (the problem ends at 10:00)" in text_of(early)
+    assert "only holds after 10:00 (the problem sets lit at 10:00)" in text_of(early)
 
 
 def test_goals_hold_at_the_end(basics: Model) -> None:

@@ -643,12 +643,8 @@ class _Checker:
                 message = f"{needs}, but " + self._first_true(condition, instance, patterns, point)
             else:
                 cause = self._cause(patterns, point)
-                message = f"{needs}, but it stops holding at {self.clock(point.value)}" + (
-                    f" ({cause.by} {'ends' if cause.end == point.value else 'starts'} at "
-                    f"{self.clock(point.value)})"
-                    if cause is not None
-                    else ""
-                )
+                why = f" ({self._cause_text(cause, point.value)})" if cause is not None else ""
+                message = f"{needs}, but it stops holding at {self.clock(point.value)}{why}"
             self.violation("condition", message, point.value, [action.id])
             return
         self._interference(instance, condition, patterns, lo, hi, needs)
@@ -673,6 +669,18 @@ class _Checker:
                         return effect
         return None
 
+    def _cause_text(self, effect: GroundEffect, time: Fraction) -> str:
+        """``explore_ground(ugv1, L1, L2) ends at 10:00``, said of what changes the state."""
+        action = effect.action
+        when = self.clock(time)
+        if action is None:
+            return f"the problem sets {show_key(effect.key)} at {when}"
+        if time == action.end:
+            return f"{effect.by} ends at {when}"
+        if time == action.start:
+            return f"{effect.by} starts at {when}"
+        return f"{effect.by} changes {show_key(effect.key)} at {when}"
+
     def _first_true(
         self,
         condition: Condition,
@@ -690,7 +698,7 @@ class _Checker:
                 ok, _ = self._holds(condition.expr, context, env, probe)
                 if ok:
                     cause = self._cause(patterns, probe)
-                    why = f" ({cause.by} ends at {self.clock(cause.end)})" if cause else ""
+                    why = f" ({self._cause_text(cause, cause.end)})" if cause else ""
                     return f"it only holds after {self.clock(probe.value)}{why}"
         earlier = None
         for pattern in patterns:
