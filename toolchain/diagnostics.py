@@ -59,6 +59,21 @@ class Sources:
         return lines[line - 1] if 0 < line <= len(lines) else None
 
 
+def offset_position(text: str, offset: int) -> tuple[int, int]:
+    """The 1-based line and column of a character offset in ``text``."""
+    line = text.count("\n", 0, offset) + 1
+    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    return line, column
+
+
+def expected_words(words: Iterable[str], most: int = 8) -> str:
+    """What a parser expected, in a person's words (``';', a name``), shortest list first."""
+    unique = sorted(set(words))
+    if len(unique) > most:
+        unique = [*[w for w in unique if w.startswith("'")][: most - 1], "..."]
+    return ", ".join(unique)
+
+
 def render(diagnostic: Diagnostic, sources: Sources | Mapping[str, str] | None = None) -> str:
     """``path:line:col: error: message``, then the line with its number and a caret."""
     if sources is None:

@@ -56,7 +56,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, expected_words, offset_position
 
 GRAMMAR = Path(__file__).with_name("anml.lark")
 
@@ -735,10 +735,7 @@ def _describe(terminal: str) -> str:
 
 
 def _expected(terminals: Iterable[str]) -> str:
-    words = sorted({_describe(t) for t in terminals})
-    if len(words) > 8:
-        words = [*[w for w in words if w.startswith("'")][:8], "..."]
-    return ", ".join(words)
+    return expected_words(_describe(t) for t in terminals)
 
 
 def _skip_comments(text: str) -> str:
@@ -748,12 +745,6 @@ def _skip_comments(text: str) -> str:
         lambda m: re.sub(r"[^\n]", " ", m.group(0)),
         text,
     )
-
-
-def _position(text: str, offset: int) -> tuple[int, int]:
-    line = text.count("\n", 0, offset) + 1
-    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
-    return line, column
 
 
 def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnostic:
@@ -783,7 +774,7 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
             elif char == "}" and depth:
                 depth.pop()
         if depth:
-            bl, bc = _position(text, depth[-1])
+            bl, bc = offset_position(text, depth[-1])
             return Diagnostic(
                 Span(filename, bl, bc, bl, bc + 1),
                 "'{' is never closed",
@@ -791,7 +782,7 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
             )
     if at_end:
         last = len(clean.rstrip())
-        el, ec = _position(text, last)
+        el, ec = offset_position(text, last)
         span = Span(filename, el, ec, el, ec + 1)
         if "SEMICOLON" in expected:
             return Diagnostic(span, "expected ';' at the end of the file", "add ';'")
@@ -801,7 +792,7 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
     if "SEMICOLON" in expected and token.start_pos is not None:
         before = clean[: token.start_pos].rstrip()
         if before and before.count("\n") + 1 < line:
-            pl, pc = _position(text, len(before))
+            pl, pc = offset_position(text, len(before))
             return Diagnostic(
                 Span(filename, pl, pc, pl, pc + 1),
                 f"expected ';' after this, found {found!r} on the next line",

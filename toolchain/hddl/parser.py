@@ -68,7 +68,7 @@ from toolchain.chronicles.model import (
     TypeDecl,
     ValueType,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, expected_words, offset_position
 
 __all__ = [
     "KIND_SUFFIX",
@@ -1179,10 +1179,7 @@ def _describe(terminal: str) -> str:
 
 
 def _expected(terminals: Iterable[str]) -> str:
-    words = sorted({_describe(t) for t in terminals})
-    if len(words) > 8:
-        words = [*[w for w in words if w.startswith("'")][:7], "..."]
-    return ", ".join(words)
+    return expected_words(_describe(t) for t in terminals)
 
 
 def _blank_comments(text: str) -> str:
@@ -1192,12 +1189,6 @@ def _blank_comments(text: str) -> str:
         cut = line.find(";")
         out.append(line if cut < 0 else line[:cut] + " " * (len(line) - cut))
     return "\n".join(out)
-
-
-def _position(text: str, offset: int) -> tuple[int, int]:
-    line = text.count("\n", 0, offset) + 1
-    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
-    return line, column
 
 
 def _word_at(text: str, offset: int) -> str:
@@ -1231,14 +1222,14 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
             elif char == ")" and depth:
                 depth.pop()
         if depth:
-            bl, bc = _position(text, depth[-1])
+            bl, bc = offset_position(text, depth[-1])
             return Diagnostic(
                 Span(filename, bl, bc, bl, bc + 1),
                 "'(' is never closed",
                 "add ')' where this list ends",
             )
         last = len(clean.rstrip())
-        el, ec = _position(text, max(last - 1, 0))
+        el, ec = offset_position(text, max(last - 1, 0))
         return Diagnostic(
             Span(filename, el, ec, el, ec + 1),
             f"unexpected end of file; expected {_expected(expected)}",
@@ -1282,7 +1273,7 @@ def _closing_point(clean: str, offset: int) -> tuple[tuple[int, int], tuple[int,
                 closed = index
     if depth != 0:
         return None
-    return _position(clean, opened), _position(clean, closed)
+    return offset_position(clean, opened), offset_position(clean, closed)
 
 
 # ------------------------------------------------------------------ entry points
