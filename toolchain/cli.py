@@ -199,27 +199,65 @@ def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | Non
         yield update
 
 
+ModelOpt = Annotated[
+    str, typer.Option("--model", "-m", help="For a mission: natural or optimized.")
+]
+ModeOpt = Annotated[
+    str, typer.Option("--mode", help="first, optimal (within --max-depth) or anytime.")
+]
+TimeoutOpt = Annotated[
+    float | None, typer.Option("--timeout", help="Wall-clock seconds for Aries.")
+]
+DepthOpt = Annotated[
+    int | None,
+    typer.Option("--max-depth", help="Decomposition depth bound (default for a mission: its own)."),
+]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")]
+
+
+def _solve_and_print(
+    inputs: list[Path],
+    *,
+    model: str,
+    mode: str,
+    timeout: float | None,
+    max_depth: int | None,
+    quiet: bool,
+    output_format: str,
+) -> None:
+    """Plan, refuse an invalid plan, print it in ``output_format`` (text, json, raw, ipc)."""
+    from toolchain import present
+
+    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
+        job = pipeline.plan(
+            inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
+        )
+    _require_valid(job, raw=output_format == "raw")
+    if output_format == "ipc":
+        sys.stdout.write(pipeline.ipc_plan(job))
+    elif output_format == "json":
+        sys.stdout.write(present.json_text(job.operator, job.plan))
+    elif output_format == "raw":
+        sys.stdout.write(present.raw_text(job.plan))
+    else:
+        sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
+    if output_format in ("text", "raw"):  # JSON: "validated"; IPC: a strict format
+        _say_validated(job)
+
+
 @app.command()
 @guarded
 def plan(
     inputs: Annotated[
         list[Path], typer.Argument(help="MISSION.toml, or DOMAIN PROBLEM planning files.")
     ],
-    model: Annotated[
-        str, typer.Option("--model", "-m", help="For a mission: natural or optimized.")
-    ] = "optimized",
-    mode: Annotated[
-        str, typer.Option("--mode", help="first, optimal (within --max-depth) or anytime.")
-    ] = "anytime",
-    timeout: Annotated[
-        float | None, typer.Option("--timeout", help="Wall-clock seconds for Aries.")
-    ] = None,
-    max_depth: Annotated[
-        int | None, typer.Option("--max-depth", help="Decomposition depth bound.")
-    ] = None,
+    model: ModelOpt = "optimized",
+    mode: ModeOpt = "anytime",
+    timeout: TimeoutOpt = None,
+    max_depth: DepthOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="The HMI's JSON document.")] = False,
     raw: Annotated[bool, typer.Option("--raw", help="The planner's full plan.")] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")] = False,
+    quiet: QuietOpt = False,
     output_format: Annotated[
         str | None,
         typer.Option(
@@ -229,31 +267,24 @@ def plan(
     ] = None,
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
-    from toolchain import present
-
     if output_format is not None:
         if output_format not in ("text", "json", "raw", "ipc"):
             raise HanmlError(f"unknown --format {output_format!r} (text, json, raw or ipc)")
         if as_json or raw:
             raise HanmlError("choose one of --format, --json and --raw")
-        as_json, raw = output_format == "json", output_format == "raw"
-    if as_json and raw:
+    elif as_json and raw:
         raise HanmlError("choose one of --json and --raw")
-    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
-        job = pipeline.plan(
-            inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
-        )
-    _require_valid(job, raw=raw)
-    if output_format == "ipc":
-        sys.stdout.write(pipeline.ipc_plan(job))
-    elif as_json:
-        sys.stdout.write(present.json_text(job.operator, job.plan))
-    elif raw:
-        sys.stdout.write(present.raw_text(job.plan))
     else:
-        sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
-    if not (as_json or output_format == "ipc"):  # JSON: "validated"; IPC: a strict format
-        _say_validated(job)
+        output_format = "json" if as_json else "raw" if raw else "text"
+    _solve_and_print(
+        inputs,
+        model=model,
+        mode=mode,
+        timeout=timeout,
+        max_depth=max_depth,
+        quiet=quiet,
+        output_format=output_format,
+    )
 
 
 @app.command()
@@ -315,42 +346,28 @@ def replan(
     then_plan: Annotated[
         bool, typer.Option("--plan", help="Then plan the next mission and print the plan.")
     ] = False,
-    model: Annotated[
-        str, typer.Option("--model", "-m", help="With --plan: natural or optimized.")
-    ] = "optimized",
-    mode: Annotated[
-        str, typer.Option("--mode", help="With --plan: first, optimal or anytime.")
-    ] = "anytime",
-    timeout: Annotated[
-        float | None, typer.Option("--timeout", help="With --plan: seconds for Aries.")
-    ] = None,
-    max_depth: Annotated[
-        int | None, typer.Option("--max-depth", help="With --plan: decomposition depth bound.")
-    ] = None,
+    model: ModelOpt = "optimized",
+    mode: ModeOpt = "anytime",
+    timeout: TimeoutOpt = None,
+    max_depth: DepthOpt = None,
     as_json: Annotated[
         bool, typer.Option("--json", help="With --plan: the JSON document.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")] = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Apply EVENTS to MISSION and write the next mission (and plan it with --plan)."""
-    from toolchain import present
-
     job = pipeline.replan(mission, events, out, name=name, force=force)
     _report_next(job)
-    if not then_plan:
-        return
-    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
-        planned = pipeline.plan(
-            [job.path], model=model, mode=mode, timeout=timeout, max_depth=max_depth,
-            on_plan=on_plan,
-        )  # fmt: skip
-    _require_valid(planned)
-    if as_json:
-        sys.stdout.write(present.json_text(planned.operator, planned.plan))
-    else:
-        sys.stdout.write(present.text(planned.operator, f"Plan for {planned.title}"))
-    if not as_json:
-        _say_validated(planned)
+    if then_plan:
+        _solve_and_print(
+            [job.path],
+            model=model,
+            mode=mode,
+            timeout=timeout,
+            max_depth=max_depth,
+            quiet=quiet,
+            output_format="json" if as_json else "text",
+        )
 
 
 @app.command()
