@@ -692,6 +692,32 @@ def test_step2_agrees_with_up() -> None:
     cross_check(STEPS / "step2.toml", 7, aries_val=False)
 
 
+IPC_CROSS_CHECK = (
+    "2020-po-Satellite",
+    "2020-po-Transport",
+    "2020-to-Factories-simple",
+    "2020-to-Robot",
+    "2020-to-Rover-GTOHP",
+)
+
+
+@pytest.mark.parametrize("domain", IPC_CROSS_CHECK)
+def test_ipc_plans_agree_with_aries_val(domain: str) -> None:
+    """On IPC 2020 instances, our validator and aries-val agree that Aries's action plans
+    are valid (aries-val's verdicts on decompositions are wrong: docs/validate.md)."""
+    from tests.conftest import corpus
+    from toolchain.solve import solve
+
+    root = corpus("ipc2020-hddl") / domain
+    model = pipeline.load([root / "domain.hddl", sorted(root.glob("*.pb.hddl"))[0]])
+    conversion = convert(model)
+    result = solve(conversion, mode="first", timeout=30)
+    assert result.plan is not None and result.up_plan is not None
+    assert check_plan(model, result.plan).valid
+    actions = getattr(result.up_plan, "action_plan", result.up_plan)
+    assert up_verdict(conversion, actions, "aries-val") == ("VALID", [])
+
+
 @pytest.mark.skipif(not SLOW, reason="set HANML_SLOW_TESTS=1 (aries-val: ~14 s per call)")
 @pytest.mark.parametrize("step", ["step2", "step3"])
 def test_steps_agree_with_up_and_aries_val_on_the_actions(step: str) -> None:
