@@ -148,11 +148,8 @@ def _require_valid(job: pipeline.PlanJob, raw: bool = False) -> None:
     planner's plan is printed first, for whoever debugs it."""
     if not job.violations:
         return
-    from toolchain import present
-    from toolchain.validate import EXIT_INVALID_PLAN
-
     if raw:
-        sys.stdout.write(present.raw_text(job.plan))
+        sys.stdout.write(pipeline.plan_text(job, "raw"))
     count = len(job.violations)
     _err(f"error: the planner's plan is invalid ({count} violation{'s' if count > 1 else ''}):")
     for violation in job.violations[:10]:
@@ -160,7 +157,7 @@ def _require_valid(job: pipeline.PlanJob, raw: bool = False) -> None:
     if count > 10:
         _err(f"  ... and {count - 10} more")
     _err("  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan")
-    raise typer.Exit(EXIT_INVALID_PLAN)
+    raise typer.Exit(pipeline.EXIT_INVALID_PLAN)
 
 
 def _say_validated(job: pipeline.PlanJob) -> None:
@@ -226,21 +223,12 @@ def _solve_and_print(
     output_format: str,
 ) -> None:
     """Plan, refuse an invalid plan, print it in ``output_format`` (text, json, raw, ipc)."""
-    from toolchain import present
-
     with _progress(not quiet and sys.stderr.isatty()) as on_plan:
         job = pipeline.plan(
             inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
         )
     _require_valid(job, raw=output_format == "raw")
-    if output_format == "ipc":
-        sys.stdout.write(pipeline.ipc_plan(job))
-    elif output_format == "json":
-        sys.stdout.write(present.json_text(job.operator, job.plan))
-    elif output_format == "raw":
-        sys.stdout.write(present.raw_text(job.plan))
-    else:
-        sys.stdout.write(present.text(job.operator, f"Plan for {job.title}"))
+    sys.stdout.write(pipeline.plan_text(job, output_format))
     if output_format in ("text", "raw"):  # JSON: "validated"; IPC: a strict format
         _say_validated(job)
 
@@ -268,7 +256,7 @@ def plan(
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
     if output_format is not None:
-        if output_format not in ("text", "json", "raw", "ipc"):
+        if output_format not in pipeline.PLAN_FORMATS:
             raise HanmlError(f"unknown --format {output_format!r} (text, json, raw or ipc)")
         if as_json or raw:
             raise HanmlError("choose one of --format, --json and --raw")
@@ -416,8 +404,6 @@ def validate(
     show_all: Annotated[bool, typer.Option("--all", help="Print every violation.")] = False,
 ) -> None:
     """Check a plan independently of the planner: exit 0 when valid, 1 when not."""
-    from toolchain.present import clock
-
     if len(inputs) < 2:
         raise HanmlError("validate takes MISSION.toml PLAN, or DOMAIN PROBLEM PLAN")
     job = pipeline.validate_plan(inputs[:-1], inputs[-1], model)
@@ -426,7 +412,7 @@ def validate(
         print(f"note: {note}")
     if report.valid:
         count = report.actions
-        makespan = clock(report.makespan * job.minutes_per_unit)
+        makespan = pipeline.minutes(report.makespan * job.minutes_per_unit)
         print(f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}")
         return
     violations = report.violations

@@ -17,6 +17,7 @@ from toolchain.diagnostics import Diagnostic, HanmlError
 from toolchain.mission import Mission
 from toolchain.plan import Plan
 from toolchain.simplify import OperatorPlan
+from toolchain.validate import EXIT_INVALID_PLAN as EXIT_INVALID_PLAN  # for the CLI
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.mission.events import Events
@@ -910,3 +911,29 @@ def show(
     plan = read_plan(plan_path, mission) if plan_path is not None else None
     write_atomic(target, REPORT_FORMATS[suffix](mission, plan))
     return target
+
+
+PLAN_FORMATS = ("text", "json", "raw", "ipc")
+
+
+def plan_text(job: PlanJob, output_format: str = "text") -> str:
+    """A solved plan as the CLI prints it: text timelines, the HMI's JSON, the raw plan or
+    the IPC format (:data:`PLAN_FORMATS`)."""
+    from toolchain import present
+
+    if output_format == "ipc":
+        return ipc_plan(job)
+    if output_format == "json":
+        return present.json_text(job.operator, job.plan)
+    if output_format == "raw":
+        return present.raw_text(job.plan)
+    if output_format == "text":
+        return present.text(job.operator, f"Plan for {job.title}")
+    raise HanmlError(f"unknown format {output_format!r} ({', '.join(PLAN_FORMATS)})")
+
+
+def minutes(value: Fraction) -> str:
+    """A time in minutes as the operator reads it (``mm:ss``)."""
+    from toolchain.present import clock
+
+    return clock(value)
