@@ -355,3 +355,18 @@ def _first(decls: Sequence[_Named]) -> dict[str, _Named]:
     for decl in decls:
         out.setdefault(decl.name, decl)
     return out
+
+
+def mentions_time(expr: Expr, context: Context) -> bool:
+    """Does an expression name a timepoint (``start``, ``end(s1)``, ``duration``...)?"""
+    if isinstance(expr, Ref):
+        symbol = context.resolve(expr)
+        if symbol is not None and symbol.kind in ("timepoint", "duration"):
+            return True
+        return any(mentions_time(a, context) for a in expr.args)
+    if isinstance(expr, Op):
+        return any(mentions_time(a, context) for a in expr.args)
+    if isinstance(expr, Quant):
+        inner = context.bind(expr.params)
+        return any(mentions_time(e, inner) for e in expr.body)
+    return False

@@ -49,7 +49,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.chronicles.scope import Context, SymbolTable
+from toolchain.chronicles.scope import Context, SymbolTable, mentions_time
 from toolchain.convert.expressions import Expressions, Refused, Subst, span_of
 from toolchain.convert.names import Names
 from toolchain.convert.reverse import ActionOrigin, ActionRole, MethodOrigin, ReverseMap
@@ -60,7 +60,6 @@ from toolchain.convert.timing import (
     TimeError,
     TimePoint,
     linear,
-    mentions_time,
     timepoint,
 )
 from toolchain.diagnostics import Diagnostic, HanmlError

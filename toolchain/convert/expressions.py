@@ -34,13 +34,12 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.chronicles.scope import Context, SymbolTable
+from toolchain.chronicles.scope import Context, SymbolTable, mentions_time
 from toolchain.convert.timing import (
     TimeComparison,
     TimeError,
     TimePoint,
     comparison,
-    mentions_time,
 )
 
 MAX_EXPANSION = 10_000

@@ -102,18 +102,6 @@ def anchor_of(ref: Ref, context: Context) -> Anchor | None:
     return Anchor("named", symbol.name)
 
 
-def mentions_time(expr: Expr, context: Context) -> bool:
-    """Does ``expr`` mention a timepoint or ``duration``?"""
-    if isinstance(expr, Ref):
-        symbol = context.resolve(expr)
-        if symbol is not None and symbol.kind in ("timepoint", "duration"):
-            return True
-        return any(mentions_time(a, context) for a in expr.args)
-    if isinstance(expr, Op):
-        return any(mentions_time(a, context) for a in expr.args)
-    return False
-
-
 def linear(expr: Expr, context: Context) -> Linear:
     """``expr`` as a linear sum of anchors; TimeError when it is not linear in time."""
     if isinstance(expr, Lit):

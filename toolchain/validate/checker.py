@@ -30,7 +30,7 @@ from typing import Literal, TypeAlias
 
 from toolchain.anml.writer import write_expr, write_interval
 from toolchain.chronicles.model import Chronicle, Condition, Expr, Lit, Model, Op, Param, Ref
-from toolchain.chronicles.scope import Context
+from toolchain.chronicles.scope import Context, mentions_time
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.present import clock
 from toolchain.validate.schedule import Failure, Scheduler, windows_of
@@ -48,7 +48,6 @@ from toolchain.validate.semantics import (
     at,
     is_initial,
     mentions_fluent,
-    mentions_time,
     same,
     show_key,
     show_value,

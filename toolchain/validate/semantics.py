@@ -540,21 +540,6 @@ def mentions_fluent(expr: Expr, context: Context) -> bool:
     return False
 
 
-def mentions_time(expr: Expr, context: Context) -> bool:
-    """Does an expression name a timepoint (``start``, ``end(s1)``, ``duration``...)?"""
-    if isinstance(expr, Ref):
-        symbol = context.resolve(expr)
-        if symbol is not None and symbol.kind in ("timepoint", "duration"):
-            return True
-        return any(mentions_time(a, context) for a in expr.args)
-    if isinstance(expr, Op):
-        return any(mentions_time(a, context) for a in expr.args)
-    if isinstance(expr, Quant):
-        inner = context.bind(expr.params)
-        return any(mentions_time(e, inner) for e in expr.body)
-    return False
-
-
 def substitute(expr: Expr, context: Context, env: Mapping[str, Value]) -> Expr:
     """``expr`` with its parameters replaced by their values (for messages)."""
     if isinstance(expr, Ref):
