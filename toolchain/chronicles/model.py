@@ -350,9 +350,6 @@ class Chronicle:
         return self.task
 
 
-Action = Chronicle
-Method = Chronicle
-
 
 @dataclass(frozen=True)
 class Assignment:
