@@ -81,7 +81,8 @@ def check_against_mission(mission: Mission, plan: Plan) -> None:
             assert a.duration == otype.secure_duration
             if otype.on_site:
                 assert where[who] == at, f"{a}: {who} is at {where[who]}"
-            secured_at[obstacle] = a.end
+            # two robots may secure it at once: it is secure from the first end on
+            secured_at[obstacle] = min(a.end, secured_at.get(obstacle, a.end))
     for goal in mission.objective:
         assert where[goal.vehicle] == goal.at
 
