@@ -350,7 +350,6 @@ class Chronicle:
         return self.task
 
 
-
 @dataclass(frozen=True)
 class Assignment:
     """A value given without a time, in a problem: ``path(L1, L2) := true;``."""
