@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 from toolchain.chronicles.model import Span
@@ -57,6 +58,16 @@ class Sources:
             self.texts[name] = text
         lines = text.splitlines()
         return lines[line - 1] if 0 < line <= len(lines) else None
+
+
+def read_source(path: str | Path) -> str:
+    """A source file's text, or a HanmlError saying why it cannot be read."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise HanmlError(f"cannot read {path}: {error.strerror}") from None
+    except UnicodeDecodeError:
+        raise HanmlError(f"cannot read {path}: not UTF-8 text") from None
 
 
 def offset_position(text: str, offset: int) -> tuple[int, int]:

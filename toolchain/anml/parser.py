@@ -56,7 +56,13 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError, expected_words, offset_position
+from toolchain.diagnostics import (
+    Diagnostic,
+    HanmlError,
+    expected_words,
+    offset_position,
+    read_source,
+)
 
 GRAMMAR = Path(__file__).with_name("anml.lark")
 
@@ -854,11 +860,9 @@ def parse_files(paths: Sequence[str | Path]) -> Model:
     unreadable: list[Diagnostic] = []
     for path in paths:
         try:
-            sources.append((str(path), Path(path).read_text(encoding="utf-8")))
-        except OSError as error:
-            unreadable.append(Diagnostic(None, f"cannot read {path}: {error.strerror}"))
-        except UnicodeDecodeError:
-            unreadable.append(Diagnostic(None, f"cannot read {path}: not UTF-8 text"))
+            sources.append((str(path), read_source(path)))
+        except HanmlError as error:
+            unreadable.extend(error.diagnostics)
     if unreadable:
         raise HanmlError(unreadable)
     return parse_sources(sources)

@@ -68,7 +68,13 @@ from toolchain.chronicles.model import (
     TypeDecl,
     ValueType,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError, expected_words, offset_position
+from toolchain.diagnostics import (
+    Diagnostic,
+    HanmlError,
+    expected_words,
+    offset_position,
+    read_source,
+)
 
 __all__ = [
     "KIND_SUFFIX",
@@ -1298,15 +1304,7 @@ def parse_files(paths: Sequence[str | Path]) -> Model:
     reader = _Reader()
     for path in paths:
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as error:
-            reader.error(None, f"cannot read {path}: {error.strerror}")
-            continue
-        except UnicodeDecodeError:
-            reader.error(None, f"cannot read {path}: not UTF-8 text")
-            continue
-        try:
-            tree = _tree(text, str(path))
+            tree = _tree(read_source(path), str(path))
         except HanmlError as error:
             reader.diagnostics.extend(error.diagnostics)
             continue
