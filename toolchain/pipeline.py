@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Literal
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model, Span
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, read_source
 from toolchain.mission import Mission
 from toolchain.plan import Plan
 from toolchain.simplify import OperatorPlan
@@ -139,10 +139,7 @@ def format_file(path: str | Path) -> Formatted:
                 )
             ]
         )
-    try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as error:
-        raise HanmlError(f"cannot read {file}: {error.strerror}") from None
+    text = read_source(file)
     return Formatted(file, text, write(parse_text(text, str(file))))
 
 
@@ -744,10 +741,7 @@ def load_plan_json(path: str | Path) -> tuple[Plan, Fraction]:
     from toolchain.plan import plan_from_json
 
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise HanmlError(f"cannot read {file}: {error}") from None
+    text = read_source(file)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:

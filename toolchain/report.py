@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, read_source
 from toolchain.mission import Mission
 from toolchain.mission.load import known
 from toolchain.mission.model import Edge, Kind
@@ -292,15 +292,9 @@ def read_plan(path: str | Path, mission: Mission) -> ReportPlan:
     """Read PLAN.json and check it against ``mission``; every problem is positioned."""
     file = Path(path)
     try:
-        text = file.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise HanmlError(
-            [Diagnostic(None, f"cannot read {file}: no such file", PLAN_HINT)]
-        ) from None
-    except UnicodeDecodeError:
-        raise HanmlError(f"cannot read {file}: not UTF-8 text") from None
-    except OSError as error:
-        raise HanmlError(f"cannot read {file}: {error.strerror}") from None
+        text = read_source(file)
+    except HanmlError as error:  # with a word on what a plan is
+        raise HanmlError([replace(d, hint=PLAN_HINT) for d in error.diagnostics]) from None
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as error:

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, read_source
 from toolchain.plan import Plan, TimedAction, plan_from_json
 
 HINT = "PLAN is what `hanml plan --json` prints (docs/plan.md), or lines 'START: name(args) [D]'"
@@ -51,10 +51,7 @@ class PlanDocument:
 def read_plan(path: str | Path) -> PlanDocument:
     """A plan file: JSON when it starts with ``{``, else the text format."""
     file = Path(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise HanmlError(f"cannot read {file}: {error}") from None
+    text = read_source(file)
     if text.lstrip().startswith("{"):
         return read_json(text, str(file))
     return read_text(text, str(file))
