@@ -117,13 +117,14 @@ def test_reference_steps_give_the_papers_plans(
     mission = load_mission(mission_file)
     check_against_mission(mission, job.plan)
     secures = [a for a in job.plan.actions if a.name.startswith("secure_")]
-    if step == "step3":  # secure the trap at L2 first, then go via L2 and L7
-        # (two robots may secure it at once when the second has time to spare)
-        assert secures and all(s.arguments[1:] == ("o2", "L2") for s in secures)
-        first_walk = min(a.start for a in job.plan.actions if a.name == "walk")
-        assert min(s.end for s in secures) <= first_walk
-    else:
-        assert secures == []
+    first_walk = min(a.start for a in job.plan.actions if a.name == "walk")
+    # Aries optimizes the makespan only: a robot with time to spare may also secure a trap
+    # nobody needs (or secure one twice), which costs nothing. What the story needs:
+    if step == "step3":  # the trap at L2 is secured before the humans set off via L2, L7
+        needed = [s for s in secures if s.arguments[1:] == ("o2", "L2")]
+        assert needed and min(s.end for s in needed) <= first_walk
+    else:  # no securing is needed: none ends before the humans are on their way
+        assert all(s.end > first_walk for s in secures), secures
 
 
 def test_natural_model_gives_the_same_makespan_on_step1() -> None:
