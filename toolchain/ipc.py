@@ -29,7 +29,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from toolchain.chronicles.model import Model, Span
+from toolchain.chronicles.model import Chronicle, Model, Span, TaskDecl
 from toolchain.plan import DecompositionNode, Plan, fmt_time
 
 __all__ = [
@@ -390,26 +390,23 @@ def _against(plan: IpcPlan, model: Model) -> list[str]:
     methods = {names.method(m.name): m for m in domain.methods}
     problems: list[str] = []
     name_of: dict[int, str] = {}
+
+    def declared(
+        line: int, name: str, args: Sequence[str], decl: Chronicle | TaskDecl | None, what: str
+    ) -> None:
+        if decl is None:
+            problems.append(f"line {line}: '{name}' is not {what} of the domain")
+        elif len(args) != len(decl.params):
+            problems.append(
+                f"line {line}: '{name}' takes {len(decl.params)} arguments, got {len(args)}"
+            )
+
     for step in plan.actions:
         name_of[step.id] = step.name
-        action = actions.get(step.name)
-        if action is None:
-            problems.append(f"line {step.line}: '{step.name}' is not an action of the domain")
-        elif len(step.args) != len(action.params):
-            problems.append(
-                f"line {step.line}: '{step.name}' takes {len(action.params)} arguments, "
-                f"got {len(step.args)}"
-            )
+        declared(step.line, step.name, step.args, actions.get(step.name), "an action")
     for line in plan.methods:
         name_of[line.id] = line.task
-        task = tasks.get(line.task)
-        if task is None:
-            problems.append(f"line {line.line}: '{line.task}' is not a task of the domain")
-        elif len(line.args) != len(task.params):
-            problems.append(
-                f"line {line.line}: '{line.task}' takes {len(task.params)} arguments, "
-                f"got {len(line.args)}"
-            )
+        declared(line.line, line.task, line.args, tasks.get(line.task), "a task")
     for line in plan.methods:
         method = methods.get(line.method)
         if method is None:
