@@ -294,6 +294,28 @@ def test_cohoma_to_hddl21_checks_clean(variant: str, tmp_path: Path) -> None:
     assert {m.name for m in model.domain.methods} == {m.name for m in original.domain.methods}
 
 
+def test_a_writer_bug_is_not_a_message_about_the_model(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Only a deliberate refusal (NotExpressible) is said as "cannot write ... as HDDL": a
+    plain ValueError from the writer (a ``zip(strict=True)`` mismatch) is a bug, and
+    reaches the CLI as an internal error, with nothing written."""
+    from toolchain.hddl import writer
+
+    def broken(*args: object, **kwargs: object) -> str:
+        raise ValueError("zip() argument 2 is shorter than argument 1")
+
+    monkeypatch.setattr(writer, "write_domain", broken)
+    source = HDDL / "names.hddl"
+    with pytest.raises(ValueError, match="zip") as caught:
+        pipeline.convert_files([source], "hddl", tmp_path / "o")
+    assert not isinstance(caught.value, HanmlError)
+    result = runner.invoke(app, ["convert", str(source), "--to", "hddl", "-o", str(tmp_path / "o")])
+    assert result.exit_code not in (0, 1)
+    assert "internal error" in result.output and "cannot write" not in result.output
+    assert not (tmp_path / "o").exists()
+
+
 def test_pipeline_convert_raises_hanml_errors(tmp_path: Path) -> None:
     with pytest.raises(HanmlError, match="no input files"):
         pipeline.convert_files([], "hddl", tmp_path)

@@ -4,13 +4,16 @@ HDDL spellings, and `hanml plan --format ipc` on a CoHoMa plan and on HDDL plans
 from __future__ import annotations
 
 from fractions import Fraction
+from types import SimpleNamespace
+from typing import cast
 
 import pytest
 from typer.testing import CliRunner
 
 from tests.conftest import FIXTURES, ROOT
-from toolchain import pipeline
+from toolchain import ipc, pipeline
 from toolchain.cli import app
+from toolchain.diagnostics import HanmlError
 from toolchain.ipc import IpcNames, check_ipc, read_ipc, write_ipc
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 
@@ -118,6 +121,25 @@ def test_a_decomposition_that_is_no_tree_over_the_actions_is_refused() -> None:
     missing = Plan((), (_leaf("g1", "x", "a9"),))
     with pytest.raises(ValueError, match="no action in the plan"):
         write_ipc(missing)
+
+
+def test_only_a_refusal_is_said_as_the_format_cannot_say_it(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``ipc_plan`` turns the writer's refusal into a message; a plain ValueError (a bug in
+    the writer) goes through as what it is."""
+    twice = Plan((_action("a1", 0, "x"),), (_leaf("g1", "x", "a1"), _leaf("g2", "x", "a1")))
+    job = cast(pipeline.PlanJob, SimpleNamespace(plan=twice, model=None))
+    with pytest.raises(HanmlError, match="cannot be written in the IPC format: action 'a1'"):
+        pipeline.ipc_plan(job)
+
+    def broken(plan: Plan, model: object = None) -> str:
+        raise ValueError("zip() argument 2 is shorter than argument 1")
+
+    monkeypatch.setattr(ipc, "write_ipc", broken)
+    with pytest.raises(ValueError, match="zip") as caught:
+        pipeline.ipc_plan(cast(pipeline.PlanJob, SimpleNamespace(plan=PLAN, model=None)))
+    assert not isinstance(caught.value, HanmlError)
 
 
 def test_read_gives_the_lines_back() -> None:

@@ -38,6 +38,21 @@ class HanmlError(Exception):
         super().__init__("\n".join(d.message for d in self.diagnostics))
 
 
+class NotExpressible(HanmlError, ValueError):
+    """What a target format cannot say, refused on purpose by its writer: "cannot be
+    written in HDDL (or IPC, ANML) because …". The message is the reason.
+
+    Callers that turn a refusal into a message for the user catch this class, never a
+    bare :class:`ValueError`, so that a bug (a ``zip(strict=True)`` mismatch) stays an
+    internal error. It is a ``ValueError`` too because the writers documented that.
+    """
+
+    def __init__(self, target: str, reason: str) -> None:
+        self.target = target
+        self.reason = reason
+        super().__init__(reason)
+
+
 @dataclass
 class Sources:
     """The text of every file read, so diagnostics can quote the offending line."""

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from toolchain.chronicles.model import Chronicle, Model, Span, TaskDecl
+from toolchain.diagnostics import NotExpressible
 from toolchain.plan import DecompositionNode, Plan, fmt_time
 
 __all__ = [
@@ -126,7 +127,7 @@ def write_ipc(plan: Plan, model: Model | None = None) -> str:
     produced (a plan without hierarchy) are root tasks. A temporal plan (an action with a
     non-zero duration) gets its times as ``; id start duration`` lines before ``==>``.
 
-    Raises ValueError when the decomposition is not a tree over the plan's actions.
+    Raises NotExpressible when the decomposition is not a tree over the plan's actions.
     """
     names = IpcNames.of(model)
     actions = plan.sorted()
@@ -139,9 +140,11 @@ def write_ipc(plan: Plan, model: Model | None = None) -> str:
         nonlocal next_id
         if node.action is not None or node.method is None:
             if node.action is None or node.action not in number:
-                raise ValueError(f"subtask '{node.id}' ({node.task}) has no action in the plan")
+                raise NotExpressible(
+                    "IPC", f"subtask '{node.id}' ({node.task}) has no action in the plan"
+                )
             if node.action in used:
-                raise ValueError(f"action '{node.action}' is the leaf of two subtasks")
+                raise NotExpressible("IPC", f"action '{node.action}' is the leaf of two subtasks")
             used.add(node.action)
             return number[node.action]
         ident = next_id

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Literal
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model, Span
-from toolchain.diagnostics import Diagnostic, HanmlError, read_source
+from toolchain.diagnostics import Diagnostic, HanmlError, NotExpressible, read_source
 from toolchain.mission import Mission
 from toolchain.plan import Plan
 from toolchain.simplify import OperatorPlan
@@ -355,7 +355,7 @@ def ipc_plan(job: PlanJob) -> str:
 
     try:
         return write_ipc(job.plan, job.model)
-    except ValueError as error:
+    except NotExpressible as error:
         raise HanmlError(f"the plan cannot be written in the IPC format: {error}") from None
 
 
@@ -499,7 +499,7 @@ def converted(
                 model, problem, domain, object_fluents=fluents
             )
         return files
-    except ValueError as error:
+    except NotExpressible as error:
         raise HanmlError(
             [
                 Diagnostic(

@@ -37,11 +37,12 @@ Numbers: an ``int`` writes as digits, a ``Fraction`` as a decimal that reads bac
 same ``Fraction`` and is never taken for an int (``5.0``, ``0.25``). A fraction with no
 finite decimal expansion (``1/3``) has no literal in ANML: in an expression it is written
 as the division ``1.0 / 3.0`` (same value, but it reads back as an ``Op``); as a type
-bound it cannot be written at all and raises :class:`ValueError`.
+bound it cannot be written at all and raises
+:class:`~toolchain.diagnostics.NotExpressible` (a ``ValueError``).
 
 Names: keywords are contextual, so most of them still work as names; where the grammar
 cannot take a name (a reference called ``forall``, a parameter called ``and``, a
-subtask label called ``when``...), :func:`write` raises :class:`ValueError` rather than
+subtask label called ``when``...), :func:`write` raises ``NotExpressible`` rather than
 write text that would read back differently. A statement whose first word would be
 taken for a keyword (``type := 3;``) is written in parentheses: ``(type := 3);``.
 """
@@ -84,6 +85,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
+from toolchain.diagnostics import NotExpressible
 
 __all__ = [
     "INDENT",
@@ -147,7 +149,7 @@ def _leading_word(text: str) -> str | None:
 
 def _check_name(name: str, what: str) -> str:
     if not _NAME.match(name):
-        raise ValueError(f"{what} {name!r} is not an ANML name")
+        raise NotExpressible("ANML", f"{what} {name!r} is not an ANML name")
     return name
 
 
@@ -155,8 +157,10 @@ def _binder(name: str, what: str, vtype: ValueType | str) -> str:
     """A name declared right after its type (``Location l``, ``fluent boolean x``)."""
     _check_name(name, what)
     if name in _BINDER_KEYWORDS and (isinstance(vtype, str | ObjectType)):
-        raise ValueError(
-            f"{what} {name!r} cannot be written in ANML after an object type: it is a keyword there"
+        raise NotExpressible(
+            "ANML",
+            f"{what} {name!r} cannot be written in ANML after an object type: "
+            "it is a keyword there",
         )
     return name
 
@@ -190,7 +194,9 @@ def _bound(value: int | Fraction | None, *, real: bool) -> str:
         return str(int(value))
     text = _decimal(Fraction(value))
     if text is None:
-        raise ValueError(f"the bound {value} has no finite decimal form and cannot be written")
+        raise NotExpressible(
+            "ANML", f"the bound {value} has no finite decimal form and cannot be written"
+        )
     return text
 
 
@@ -212,7 +218,7 @@ def write_type(vtype: ValueType) -> str:
     if isinstance(vtype, ObjectType):
         _check_name(vtype.name, "type")
         if vtype.name in _TYPE_KEYWORDS:
-            raise ValueError(f"an object type cannot be called {vtype.name!r}")
+            raise NotExpressible("ANML", f"an object type cannot be called {vtype.name!r}")
         return vtype.name
     raise TypeError(f"not a type: {vtype!r}")
 
@@ -269,7 +275,9 @@ def _lit(lit: Lit) -> str:
 def _ref(ref: Ref, after_op: bool = False) -> str:
     name = _check_name(ref.name, "name")
     if name in _EXPR_KEYWORDS or (name == "not" and not after_op):
-        raise ValueError(f"a reference to {name!r} cannot be written in ANML: it is a keyword")
+        raise NotExpressible(
+            "ANML", f"a reference to {name!r} cannot be written in ANML: it is a keyword"
+        )
     if not ref.args:
         return name
     return f"{name}({', '.join(_operand(a, _IMPLIES) for a in ref.args)})"
@@ -453,7 +461,9 @@ def _constraint(constraint: Constraint, kind: str, keywords: frozenset[str]) -> 
 def _subtask(subtask: Subtask, label: str, keywords: frozenset[str]) -> str:
     _check_name(label, "subtask label")
     if label in keywords or label in _EXPR_KEYWORDS or label == "not":
-        raise ValueError(f"a subtask label cannot be called {label!r} here: it is a keyword")
+        raise NotExpressible(
+            "ANML", f"a subtask label cannot be called {label!r} here: it is a keyword"
+        )
     task = _check_name(subtask.task, "task")
     args = ", ".join(write_expr(a) for a in subtask.args)
     return f"{label} : {task}({args});"
@@ -526,7 +536,7 @@ def _chronicle_lines(chronicle: Chronicle) -> list[str]:
     head = f"{chronicle.kind} {name}{_params(chronicle.params)}"
     if chronicle.kind == "method":
         if chronicle.task is None:
-            raise ValueError(f"method {name!r} refines no task")
+            raise NotExpressible("ANML", f"method {name!r} refines no task")
         task = _check_name(chronicle.task.name, "task")
         args = ", ".join(write_expr(a) for a in chronicle.task.args)
         head += f" refines {task}({args})"
@@ -573,7 +583,7 @@ def _instances(objects: Sequence[ObjectDecl]) -> list[str]:
     for vtype, names in _grouped(objects):
         type_name = _check_name(_type_text(vtype), "type")
         if type_name in _TYPE_KEYWORDS:
-            raise ValueError(f"objects cannot be of type {type_name!r}")
+            raise NotExpressible("ANML", f"objects cannot be of type {type_name!r}")
         lines.append(
             f"instance {type_name} {', '.join(_binder(n, 'object', type_name) for n in names)};"
         )

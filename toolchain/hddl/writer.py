@@ -2,7 +2,8 @@
 
 ``parse(write(m)) == m`` for every model the HDDL reader produces (domain and problem
 written separately and read back together). A model from ANML is written faithfully
-where HDDL can say it, and a :class:`ValueError` names what it cannot say.
+where HDDL can say it, and a :class:`~toolchain.diagnostics.NotExpressible` names what
+it cannot say.
 
 Choices (``docs/hddl.md`` has the full list):
 
@@ -60,6 +61,7 @@ from toolchain.chronicles.model import (
     Wildcard,
 )
 from toolchain.chronicles.scope import Context, SymbolTable, type_of
+from toolchain.diagnostics import NotExpressible
 from toolchain.hddl.parser import KIND_SUFFIX, generated_label, model_names
 
 __all__ = ["ObjectFluents", "write", "write_domain", "write_problem"]
@@ -121,14 +123,15 @@ def _names(decls: dict[str, list[str]], called: set[str]) -> _Names:
 
     problems = _clashes(groups(decls))
     if problems:
-        raise ValueError(
+        raise NotExpressible(
+            "HDDL",
             "names that differ only by case cannot be written in HDDL (it is "
-            f"case-insensitive): {', '.join(problems)}"
+            f"case-insensitive): {', '.join(problems)}",
         )
     for kind, names in decls.items():
         for name in names:
             if not _NAME.match(name) or name.lower() in _HDDL_KEYWORDS:
-                raise ValueError(f"{kind} name '{name}' cannot be written in HDDL")
+                raise NotExpressible("HDDL", f"{kind} name '{name}' cannot be written in HDDL")
     recovered = {kind: [_strip(n, kind) for n in names] for kind, names in decls.items()}
     chosen = decls
     if model_names(recovered) == decls and not _clashes(groups(recovered)):
@@ -297,9 +300,10 @@ class _Writer:
         out = []
         for param in params:
             if not isinstance(param.type, ObjectType):
-                raise ValueError(
+                raise NotExpressible(
+                    "HDDL",
                     f"{what}: parameter '{param.name}' of type {param.type} cannot be written "
-                    "in HDDL (parameters are objects)"
+                    "in HDDL (parameters are objects)",
                 )
             out.append(f"?{param.name} - {self.type_name(param.type.name)}")
         return " ".join(out)
@@ -327,7 +331,9 @@ class _Writer:
                 return self.apply(expr, context, what)
             if symbol is None and not expr.args:
                 return self.names.objects.get(expr.name, expr.name)
-        raise ValueError(f"{what}: '{_show(expr)}' is not an object or a variable in HDDL")
+        raise NotExpressible(
+            "HDDL", f"{what}: '{_show(expr)}' is not an object or a variable in HDDL"
+        )
 
     def apply(self, ref: Ref, context: Context, what: str) -> str:
         args = " ".join(self.term(a, context, what) for a in ref.args)
@@ -336,7 +342,9 @@ class _Writer:
     def fexp(self, expr: Expr, context: Context, what: str) -> str:
         if isinstance(expr, Lit):
             if expr.kind == "bool":
-                raise ValueError(f"{what}: a boolean literal cannot be a number in HDDL")
+                raise NotExpressible(
+                    "HDDL", f"{what}: a boolean literal cannot be a number in HDDL"
+                )
             return _number(expr.value if isinstance(expr.value, Fraction) else int(expr.value))
         if isinstance(expr, Op) and expr.op in ("+", "-", "*", "/"):
             self.requirements.add(":numeric-fluents")
@@ -350,7 +358,7 @@ class _Writer:
                 return f"({expr.name} {label.name})"
         if isinstance(expr, Ref):
             return self.term(expr, context, what)
-        raise ValueError(f"{what}: '{_show(expr)}' cannot be written as an HDDL term")
+        raise NotExpressible("HDDL", f"{what}: '{_show(expr)}' cannot be written as an HDDL term")
 
     def gd(self, expr: Expr, context: Context, what: str) -> str:
         """A goal description (a condition)."""
@@ -393,7 +401,9 @@ class _Writer:
             symbol = context.resolve(expr)
             if symbol is not None and symbol.is_state_var and isinstance(symbol.type, BoolType):
                 return self.lifted(expr, context, what, lambda e, c: self.apply(_ref(e), c, what))
-        raise ValueError(f"{what}: '{_show(expr)}' cannot be written as an HDDL condition")
+        raise NotExpressible(
+            "HDDL", f"{what}: '{_show(expr)}' cannot be written as an HDDL condition"
+        )
 
     def comparison(self, expr: Op, context: Context, what: str) -> str:
         left, right = expr.args
@@ -519,9 +529,10 @@ class _Writer:
             if isinstance(value, Lit) and value.kind == "bool":
                 atom = self.apply(target, context, what)
                 return [timed(atom if value.value else f"(not {atom})")]
-            raise ValueError(
+            raise NotExpressible(
+                "HDDL",
                 f"{what}: '{_show(value)}' as the value of a predicate has no "
-                "HDDL form (only true and false)"
+                "HDDL form (only true and false)",
             )
         if self.object_valued(target.name) is not None:
             assert isinstance(var.type, ObjectType)
@@ -561,12 +572,13 @@ class _Writer:
 
     def chronicle_context(self, chronicle: Chronicle, what: str) -> Context:
         if chronicle.variables and chronicle.kind != "initial":
-            raise ValueError(
+            raise NotExpressible(
+                "HDDL",
                 f"{what}: local variables ({', '.join(v.name for v in chronicle.variables)}) "
-                "have no HDDL form"
+                "have no HDDL form",
             )
         if chronicle.timepoints:
-            raise ValueError(f"{what}: named timepoints have no HDDL form")
+            raise NotExpressible("HDDL", f"{what}: named timepoints have no HDDL form")
         return self.table.context(chronicle)
 
     def is_instantaneous(self, action: Chronicle) -> bool:
@@ -586,7 +598,7 @@ class _Writer:
         what = f"action '{action.name}'"
         context = self.chronicle_context(action, what)
         if action.subtasks:
-            raise ValueError(f"{what} has subtasks: HDDL actions have none")
+            raise NotExpressible("HDDL", f"{what} has subtasks: HDDL actions have none")
         lines = [
             f"(:{'action' if self.is_instantaneous(action) else 'durative-action'} {name}",
             f"{INDENT}:parameters ({self.params(action.params, what)})",
@@ -611,8 +623,9 @@ class _Writer:
             conditions = []
             for constraint in others:
                 if _mentions(constraint.expr, ("start", "end")):
-                    raise ValueError(
-                        f"{what}: the constraint '{_show(constraint.expr)}' has no HDDL 2.1 form"
+                    raise NotExpressible(
+                        "HDDL",
+                        f"{what}: the constraint '{_show(constraint.expr)}' has no HDDL 2.1 form",
                     )
                 conditions.append(f"(at start {self.gd(constraint.expr, context, what)})")
             for condition in action.conditions:
@@ -637,9 +650,10 @@ class _Writer:
             if not interval.right_open:
                 out.append(f"(at end {text})")
             return out
-        raise ValueError(
+        raise NotExpressible(
+            "HDDL",
             f"{what}: a condition over '{_interval(interval)}' has no HDDL 2.1 form "
-            "(only at start, at end and over all)"
+            "(only at start, at end and over all)",
         )
 
     def dynamic(self, expr: Expr, context: Context) -> bool:
@@ -710,9 +724,10 @@ class _Writer:
                     *self.effect(effect, context, old, what, at="end"),
                 ]
             return self.effect(effect, context, old, what, at="end")
-        raise ValueError(
+        raise NotExpressible(
+            "HDDL",
             f"{what}: an effect over '{_interval(interval)}' has no HDDL 2.1 form "
-            "(only at start, at end, or a [start, end] transition)"
+            "(only at start, at end, or a [start, end] transition)",
         )
 
     def method(self, method: Chronicle) -> list[str]:
@@ -720,7 +735,7 @@ class _Writer:
         what = f"method '{method.name}'"
         context = self.chronicle_context(method, what)
         if method.effects:
-            raise ValueError(f"{what} has effects: HDDL methods have none")
+            raise NotExpressible("HDDL", f"{what} has effects: HDDL methods have none")
         durations, orderings, others = self.split_constraints(method.constraints)
         timed = (
             bool(durations)
@@ -811,8 +826,9 @@ class _Writer:
                 if _mentions(constraint.expr, ("start", "end")) and not _is_ordering(
                     constraint.expr
                 ):
-                    raise ValueError(
-                        f"{what}: the constraint '{_show(constraint.expr)}' has no HDDL 2.1 form"
+                    raise NotExpressible(
+                        "HDDL",
+                        f"{what}: the constraint '{_show(constraint.expr)}' has no HDDL 2.1 form",
                     )
                 if _is_ordering(constraint.expr):
                     expr = constraint.expr
@@ -894,14 +910,14 @@ class _Writer:
         what = "the problem"
         context = self.table.context(init)
         if init.timepoints:
-            raise ValueError(f"{what}: named timepoints have no HDDL form")
+            raise NotExpressible("HDDL", f"{what}: named timepoints have no HDDL form")
         body: list[list[str]] = [[f"{INDENT}(:domain {domain_name})"]]
         if model.problem.objects:
             body.append(_block("(:objects", self.objects(model.problem.objects)))
         durations, orderings, others = self.split_constraints(init.constraints)
         if durations:
-            raise ValueError(
-                f"{what}: a constraint on the duration of the problem has no HDDL form"
+            raise NotExpressible(
+                "HDDL", f"{what}: a constraint on the duration of the problem has no HDDL form"
             )
         if init.subtasks or init.variables or orderings or others:
             lines = ["(:htn", f"{INDENT}:parameters ({self.params(init.variables, what)})"]
@@ -911,7 +927,9 @@ class _Writer:
         facts = self.defaults(context) + self.values(context)
         for effect in init.effects:
             if effect.when:
-                raise ValueError(f"{what}: a conditional initial effect has no HDDL form")
+                raise NotExpressible(
+                    "HDDL", f"{what}: a conditional initial effect has no HDDL form"
+                )
             items = []
             for grounded in self.ground_forall(effect):
                 items += self.effect(grounded, context, None, what, initial=True)
@@ -923,17 +941,18 @@ class _Writer:
                 time = self.fexp(point.start, context, what)
                 facts += [f"(at {time} {i})" for i in items]
             else:
-                raise ValueError(
-                    f"{what}: an initial effect over '{_interval(point)}' has no HDDL form"
+                raise NotExpressible(
+                    "HDDL", f"{what}: an initial effect over '{_interval(point)}' has no HDDL form"
                 )
         body.append(_block("(:init", facts))
         goals = []
         for condition in init.conditions:
             if condition.interval != Interval(END, END):
-                raise ValueError(
+                raise NotExpressible(
+                    "HDDL",
                     f"{what}: the condition '{_show(condition.expr)}' over "
                     f"'{_interval(condition.interval)}' has no HDDL form "
-                    "(goals hold at the end)"
+                    "(goals hold at the end)",
                 )
             goals.append(self.gd(condition.expr, context, what))
         if goals:
@@ -960,9 +979,10 @@ class _Writer:
         pools = []
         for param in var.params:
             if not isinstance(param.type, ObjectType):
-                raise ValueError(
+                raise NotExpressible(
+                    "HDDL",
                     f"'{var.name}': a parameter of type {param.type} cannot be "
-                    "grounded over objects"
+                    "grounded over objects",
                 )
             pools.append([Ref(o.name) for o in self.table.objects_of(param.type.name)])
         return [tuple(args) for args in itertools.product(*pools)]
