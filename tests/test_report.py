@@ -23,6 +23,7 @@ from tests.conftest import ROOT
 from toolchain import pipeline, present
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError, render_all
+from toolchain.document import json_positions
 from toolchain.mission import Mission, load_mission, to_toml
 from toolchain.report import (
     SVG_NS,
@@ -30,7 +31,6 @@ from toolchain.report import (
     bar_labels,
     fit_label,
     human_routes,
-    json_positions,
     layout,
     plan_from_doc,
     read_plan,

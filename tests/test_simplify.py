@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from fractions import Fraction as F
 
-from toolchain.plan import DecompositionNode, Plan, TimedAction, plan_from_json, plan_to_json
+from toolchain.document import plan_from_json, plan_to_json
+from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.present import clock, json_text, text, to_json
 from toolchain.simplify import simplify
 

@@ -35,9 +35,9 @@ from toolchain.chronicles.model import Model
 from toolchain.cli import app
 from toolchain.convert import Conversion, convert
 from toolchain.diagnostics import HanmlError
+from toolchain.document import read_json, read_plan, read_text
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.validate import EXIT_INVALID_PLAN, Violation, check_plan, validate
-from toolchain.validate.reading import read_json, read_plan, read_text
 
 HERE = FIXTURES / "validate"
 STEPS = ROOT / "problems" / "cohoma"

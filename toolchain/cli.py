@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -35,6 +36,61 @@ def _err(text: str) -> None:
     print(text, file=sys.stderr)
 
 
+def _emit(outcome: pipeline.Outcome) -> None:
+    """Print what a job says (stdout, then stderr) and exit with its code."""
+    sys.stdout.write(outcome.out)
+    sys.stderr.write(outcome.err)
+    if outcome.code:
+        raise typer.Exit(outcome.code)
+
+
+EXIT_INTERNAL = 3
+"""A bug in hanml (never the user's input): a short message and a log file that it names."""
+
+
+def log_directory() -> Path:
+    """Where internal-error logs go: $XDG_STATE_HOME/hanml, else the temporary directory."""
+    state = os.environ.get("XDG_STATE_HOME")
+    return Path(state) / "hanml" if state else Path(tempfile.gettempdir())
+
+
+def write_internal_log(error: BaseException) -> Path | None:
+    """The traceback and what ran, in a new ``hanml-internal-*.log``; None if none can be
+    written."""
+    import platform
+    import time
+
+    report = "".join(
+        [
+            f"hanml {__version__} internal error, {time.strftime('%Y-%m-%d %H:%M:%S %z')}\n",
+            f"command: {' '.join(sys.argv)}\n",
+            f"python {platform.python_version()} on {platform.platform()}\n\n",
+            *traceback.format_exception(error),
+        ]
+    )
+    for directory in dict.fromkeys([log_directory(), Path(tempfile.gettempdir())]):
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix="hanml-internal-", suffix=".log", dir=directory)
+            with os.fdopen(fd, "w", encoding="utf-8") as handle:
+                handle.write(report)
+            return Path(name)
+        except OSError:
+            continue
+    return None
+
+
+def _internal_error(error: Exception) -> None:
+    """A bug of ours: a short message on stderr, the traceback in a log it names (on screen
+    only with HANML_DEBUG, or when no log can be written)."""
+    log = write_internal_log(error)
+    if os.environ.get("HANML_DEBUG") or log is None:
+        traceback.print_exception(error, file=sys.stderr)
+    what = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+    where = f"the log: {log}" if log is not None else "the traceback above (no log was written)"
+    _err(f"internal error: {what} — this is a bug in hanml; please report it with {where}")
+
+
 def guarded(func: Callable[P, R]) -> Callable[P, R]:
     """Turn every failure into a message and an exit code: never a traceback."""
 
@@ -50,12 +106,9 @@ def guarded(func: Callable[P, R]) -> Callable[P, R]:
         except KeyboardInterrupt:
             _err("interrupted")
             raise typer.Exit(130) from None
-        except Exception as error:  # a bug of ours: say so, briefly
-            if os.environ.get("HANML_DEBUG"):
-                traceback.print_exc()
-            _err(f"internal error: {type(error).__name__}: {error}")
-            _err("this is a bug in hanml; set HANML_DEBUG=1 to see the traceback")
-            raise typer.Exit(3) from None
+        except Exception as error:  # a bug of ours: say so, briefly, and keep the traceback
+            _internal_error(error)
+            raise typer.Exit(EXIT_INTERNAL) from None
 
     return wrapper
 
@@ -90,29 +143,7 @@ def fmt(
     ] = False,
 ) -> None:
     """Print FILES in canonical form (or check, or rewrite them)."""
-    results = [pipeline.format_file(f) for f in files]
-    if check_only:
-        changed = [r for r in results if r.changed]
-        for r in changed:
-            _err(f"would reformat {r.path}")
-        if changed:
-            raise typer.Exit(1)
-        print(f"{len(results)} file{'s' if len(results) != 1 else ''} already canonical")
-        return
-    if write:
-        refused = [r for r in results if r.changed and pipeline.has_comments(r.original)]
-        if refused and not force:
-            for r in refused:
-                _err(f"{r.path}: not rewritten: formatting would drop its comments")
-            _err("  hint: pass --force to rewrite anyway, or keep them with 'hanml fmt FILE'")
-            raise typer.Exit(1)
-        for r in results:
-            if r.changed:
-                pipeline.write_atomic(r.path, r.formatted)
-                _err(f"reformatted {r.path}")
-        return
-    for r in results:
-        sys.stdout.write(r.formatted)
+    _emit(pipeline.fmt(files, check=check_only, write=write, force=force))
 
 
 @app.command()
@@ -140,34 +171,6 @@ def render(
         _err(f"wrote {path}")
     if not written:
         _err(f"{out}/domain.anml and {out}/problem.anml are up to date")
-
-
-def _require_valid(job: pipeline.PlanJob, raw: bool = False) -> None:
-    """A planner plan the independent validator rejects is never shown as a plan: the
-    violations go to stderr and the exit code is EXIT_INVALID_PLAN (8); with --raw the
-    planner's plan is printed first, for whoever debugs it."""
-    if not job.violations:
-        return
-    if raw:
-        sys.stdout.write(pipeline.plan_text(job, "raw"))
-    count = len(job.violations)
-    _err(f"error: the planner's plan is invalid ({count} violation{'s' if count > 1 else ''}):")
-    for violation in job.violations[:10]:
-        _err(f"  - {violation.message}")
-    if count > 10:
-        _err(f"  ... and {count - 10} more")
-    _err("  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan")
-    raise typer.Exit(pipeline.EXIT_INVALID_PLAN)
-
-
-def _say_validated(job: pipeline.PlanJob) -> None:
-    """The validator's verdict, as the last line of the plan."""
-    if job.validation is None:
-        return
-    line = "validated: the plan is valid"
-    if not job.validation.hierarchy_checked and job.validation.notes:
-        line += f" ({job.validation.notes[0]})"
-    print(line)
 
 
 @contextmanager
@@ -210,6 +213,8 @@ DepthOpt = Annotated[
     typer.Option("--max-depth", help="Decomposition depth bound (default for a mission: its own)."),
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")]
+RawOpt = Annotated[bool, typer.Option("--raw", help="The planner's full plan (--format raw).")]
+JsonOpt = Annotated[bool, typer.Option("--json", help="The HMI's JSON document (--format json).")]
 
 
 def _solve_and_print(
@@ -222,15 +227,12 @@ def _solve_and_print(
     quiet: bool,
     output_format: str,
 ) -> None:
-    """Plan, refuse an invalid plan, print it in ``output_format`` (text, json, raw, ipc)."""
+    """Plan, and print what the pipeline says of the plan (``pipeline.plan_output``)."""
     with _progress(not quiet and sys.stderr.isatty()) as on_plan:
         job = pipeline.plan(
             inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
         )
-    _require_valid(job, raw=output_format == "raw")
-    sys.stdout.write(pipeline.plan_text(job, output_format))
-    if output_format in ("text", "raw"):  # JSON: "validated"; IPC: a strict format
-        _say_validated(job)
+    _emit(pipeline.plan_output(job, output_format))
 
 
 @app.command()
@@ -243,8 +245,8 @@ def plan(
     mode: ModeOpt = "anytime",
     timeout: TimeoutOpt = None,
     max_depth: DepthOpt = None,
-    as_json: Annotated[bool, typer.Option("--json", help="The HMI's JSON document.")] = False,
-    raw: Annotated[bool, typer.Option("--raw", help="The planner's full plan.")] = False,
+    as_json: JsonOpt = False,
+    raw: RawOpt = False,
     quiet: QuietOpt = False,
     output_format: Annotated[
         str | None,
@@ -255,15 +257,7 @@ def plan(
     ] = None,
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
-    if output_format is not None:
-        if output_format not in pipeline.PLAN_FORMATS:
-            raise HanmlError(f"unknown --format {output_format!r} (text, json, raw or ipc)")
-        if as_json or raw:
-            raise HanmlError("choose one of --format, --json and --raw")
-    elif as_json and raw:
-        raise HanmlError("choose one of --json and --raw")
-    else:
-        output_format = "json" if as_json else "raw" if raw else "text"
+    chosen = pipeline.output_format(output_format, json=as_json, raw=raw)
     _solve_and_print(
         inputs,
         model=model,
@@ -271,7 +265,7 @@ def plan(
         timeout=timeout,
         max_depth=max_depth,
         quiet=quiet,
-        output_format=output_format,
+        output_format=chosen,
     )
 
 
@@ -339,11 +333,15 @@ def replan(
     timeout: TimeoutOpt = None,
     max_depth: DepthOpt = None,
     as_json: Annotated[
-        bool, typer.Option("--json", help="With --plan: the JSON document.")
+        bool, typer.Option("--json", help="With --plan: the JSON document (--format json).")
     ] = False,
     quiet: QuietOpt = False,
+    output_format: Annotated[
+        str | None, typer.Option("--format", help="With --plan: text, json, raw or ipc.")
+    ] = None,
 ) -> None:
     """Apply EVENTS to MISSION and write the next mission (and plan it with --plan)."""
+    chosen = pipeline.output_format(output_format, json=as_json)
     job = pipeline.replan(mission, events, out, name=name, force=force)
     _report_next(job)
     if then_plan:
@@ -354,7 +352,7 @@ def replan(
             timeout=timeout,
             max_depth=max_depth,
             quiet=quiet,
-            output_format="json" if as_json else "text",
+            output_format=chosen,
         )
 
 
@@ -404,25 +402,7 @@ def validate(
     show_all: Annotated[bool, typer.Option("--all", help="Print every violation.")] = False,
 ) -> None:
     """Check a plan independently of the planner: exit 0 when valid, 1 when not."""
-    if len(inputs) < 2:
-        raise HanmlError("validate takes MISSION.toml PLAN, or DOMAIN PROBLEM PLAN")
-    job = pipeline.validate_plan(inputs[:-1], inputs[-1], model)
-    report = job.report
-    for note in report.notes:
-        print(f"note: {note}")
-    if report.valid:
-        count = report.actions
-        makespan = pipeline.minutes(report.makespan * job.minutes_per_unit)
-        print(f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}")
-        return
-    violations = report.violations
-    shown = violations if show_all or len(violations) <= 12 else violations[:10]
-    print(f"invalid: {len(violations)} violation{'s' if len(violations) != 1 else ''}")
-    for violation in shown:
-        print(f"  - {violation.message}")
-    if len(shown) < len(violations):
-        print(f"  ... and {len(violations) - len(shown)} more (--all prints them)")
-    raise typer.Exit(1)
+    _emit(pipeline.validate(inputs, model, show_all))
 
 
 def main() -> None:

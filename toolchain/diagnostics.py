@@ -132,3 +132,8 @@ def render_all(
     diagnostics: Iterable[Diagnostic], sources: Sources | Mapping[str, str] | None = None
 ) -> str:
     return "\n".join(render(d, sources) for d in diagnostics)
+
+
+def fail(message: str, hint: str | None = None) -> HanmlError:
+    """An error without a position (``raise fail(...)``): a message and maybe a hint."""
+    return HanmlError([Diagnostic(None, message, hint)])

@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
 
 from toolchain.chronicles.model import Chronicle
 
@@ -78,69 +77,3 @@ class Plan:
 
     def __str__(self) -> str:
         return "\n".join(str(a) for a in self.actions)
-
-
-# ---------------------------------------------------------------------------- JSON
-
-
-def _num(value: Fraction) -> int | float:
-    return int(value) if value.denominator == 1 else float(value)
-
-
-def _node_json(node: DecompositionNode) -> dict[str, Any]:
-    data: dict[str, Any] = {"id": node.id, "task": node.task, "args": list(node.arguments)}
-    if node.action is not None:
-        data["action"] = node.action
-    else:
-        data["method"] = node.method
-        data["method_args"] = list(node.method_arguments)
-        data["subtasks"] = [_node_json(c) for c in node.children]
-    return data
-
-
-def plan_to_json(plan: Plan) -> dict[str, Any]:
-    return {
-        "actions": [
-            {
-                "id": a.id,
-                "name": a.name,
-                "args": list(a.arguments),
-                "start": _num(a.start),
-                "end": _num(a.end),
-            }
-            for a in plan.sorted()
-        ],
-        "decomposition": [_node_json(n) for n in plan.decomposition],
-    }
-
-
-def _node_from_json(data: dict[str, Any]) -> DecompositionNode:
-    ident = str(data["id"])
-    return DecompositionNode(
-        ident,
-        ident.rsplit("/", 1)[-1],
-        str(data["task"]),
-        tuple(map(str, data.get("args", ()))),
-        None if data.get("method") is None else str(data["method"]),
-        tuple(map(str, data.get("method_args", ()))),
-        tuple(_node_from_json(c) for c in data.get("subtasks", ())),
-        None if data.get("action") is None else str(data["action"]),
-    )
-
-
-def plan_from_json(data: dict[str, Any]) -> Plan:
-    """The inverse of :func:`plan_to_json` (times become exact fractions)."""
-    actions = []
-    for a in data["actions"]:
-        start = Fraction(str(a["start"]))
-        actions.append(
-            TimedAction(
-                str(a["id"]),
-                start,
-                Fraction(str(a["end"])) - start,
-                str(a["name"]),
-                tuple(str(x) for x in a["args"]),
-            )
-        )
-    nodes = tuple(_node_from_json(n) for n in data.get("decomposition") or ())
-    return Plan(tuple(actions), nodes)

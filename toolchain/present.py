@@ -1,27 +1,22 @@
-"""Presenting plans: the operator's text timelines, the HMI's JSON, and the raw planner plan."""
+"""Presenting plans: the operator's text timelines and the raw planner plan (the HMI's JSON is
+:mod:`toolchain.document`'s writer)."""
 
 from __future__ import annotations
 
-import json
 from fractions import Fraction
-from typing import Any
 
-from toolchain.plan import Plan, fmt_time, plan_to_json
-from toolchain.simplify import OperatorPlan, Step
+from toolchain.document import json_text as json_text  # the JSON is the document's writer
+from toolchain.document import to_json as to_json
+from toolchain.plan import Plan, fmt_time
+from toolchain.simplify import OperatorPlan
 
-JSON_SCHEMA_VERSION = 1
 
-
-def clock(minutes: Fraction) -> str:
+def clock(minutes: Fraction | float) -> str:
     """Minutes from the plan start as ``mm:ss`` (or ``h:mm:ss`` from an hour on)."""
     total = round(minutes * 60)
     hours, rest = divmod(total, 3600)
     mins, secs = divmod(rest, 60)
     return f"{hours}:{mins:02d}:{secs:02d}" if hours else f"{mins:02d}:{secs:02d}"
-
-
-def _num(value: Fraction) -> int | float:
-    return int(value) if value.denominator == 1 else float(value)
 
 
 def text(plan: OperatorPlan, title: str | None = None) -> str:
@@ -43,49 +38,6 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
     verdict = plan.info.get("optimality")
     lines += ["", f"makespan {clock(plan.makespan * mpu)}" + (f" ({verdict})" if verdict else "")]
     return "\n".join(lines) + "\n"
-
-
-def _step_json(step: Step, mpu: Fraction) -> dict[str, Any]:
-    return {
-        "start": _num(step.start * mpu),
-        "end": _num(step.end * mpu),
-        "kind": step.kind,
-        "text": step.text,
-        "target": step.target,
-        "route": list(step.route),
-        "mode": step.mode,
-        "obstacle": step.obstacle,
-        "actions": [
-            {
-                "name": a.name,
-                "args": list(a.arguments),
-                "start": _num(a.start),
-                "end": _num(a.end),
-            }
-            for a in step.actions
-        ],
-    }
-
-
-def to_json(plan: OperatorPlan, raw: Plan | None = None) -> dict[str, Any]:
-    """The HMI document (schema in docs/plan.md)."""
-    data: dict[str, Any] = {
-        "schema": JSON_SCHEMA_VERSION,
-        "unit_minutes": _num(plan.minutes_per_unit),
-        "makespan": _num(plan.makespan * plan.minutes_per_unit),
-        **{k: v for k, v in plan.info.items() if isinstance(v, str | int | float | bool)},
-        "vehicles": [
-            {"name": v, "steps": [_step_json(s, plan.minutes_per_unit) for s in steps]}
-            for v, steps in plan.timelines.items()
-        ],
-    }
-    if raw is not None:
-        data["plan"] = plan_to_json(raw)
-    return data
-
-
-def json_text(plan: OperatorPlan, raw: Plan | None = None) -> str:
-    return json.dumps(to_json(plan, raw), indent=2, ensure_ascii=False) + "\n"
 
 
 def raw_text(plan: Plan) -> str:

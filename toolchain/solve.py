@@ -85,7 +85,6 @@ class SolveResult:
     log_path: Path
     timed_out: bool = False
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
-    engine_status: str = ""
     up_plan: Any = field(default=None, repr=False, compare=False)
     """The unified-planning plan behind ``plan`` (for UP's and Aries's own validators)."""
 
@@ -353,7 +352,6 @@ class _Run:
             log_path=self.log,
             timed_out=timed_out,
             improvements=list(self.improvements),
-            engine_status=final,
             up_plan=self.best_up,
         )
 

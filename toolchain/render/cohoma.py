@@ -23,7 +23,6 @@ TIGHTENINGS: tuple[str, ...] = (
 
 # the paper's vehicle types, one per way of moving
 CATEGORY = {"walk": "Humans", "fly": "UAV", "roll": "UGV"}
-MOVE_ACTION = {"walk": "walk", "fly": "fly", "roll": "roll"}
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ def expected(golden: Golden) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from toolchain.pipeline import write_atomic
+    from toolchain.files import write_atomic
     from toolchain.render.environment import file_state
 
     args = sys.argv[1:] if argv is None else argv

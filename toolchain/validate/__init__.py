@@ -1,7 +1,7 @@
 """The independent plan validator: checks plans against the chronicle model, not the planner.
 
 ``validate(model, plan)`` lists every :class:`Violation` (empty: valid); ``check_plan`` also
-says what was not checked. Reading plan files is :mod:`toolchain.validate.reading`. The
+says what was not checked. Reading plan files is :mod:`toolchain.document`. The
 semantics (epsilon convention, method timepoints) are in docs/validate.md.
 """
 

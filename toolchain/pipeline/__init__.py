@@ -1,0 +1,78 @@
+"""The pipeline: every job the CLI offers, as plain functions over files and models.
+
+The jobs live by concern: :mod:`~toolchain.pipeline.sources` (reading planning files,
+missions and events; ``check``, ``fmt``, ``dump``), :mod:`~toolchain.pipeline.planning`
+(``plan``, ``validate``), :mod:`~toolchain.pipeline.conversion` (``convert``) and
+:mod:`~toolchain.pipeline.missions` (``render``, ``replan``, ``advance``, ``show``). The CLI
+calls them through this module only, so its wiring is tested with them patched here.
+"""
+
+from toolchain.pipeline.conversion import TARGET_SUFFIX, convert_files, converted
+from toolchain.pipeline.missions import NextMission, advance, render, replan, show
+from toolchain.pipeline.outcome import Outcome
+from toolchain.pipeline.planning import (
+    PLAN_FORMATS,
+    PlanJob,
+    ValidationJob,
+    ipc_plan,
+    minutes,
+    output_format,
+    plan,
+    plan_output,
+    plan_text,
+    planning_model,
+    validate,
+    validate_plan,
+)
+from toolchain.pipeline.sources import (
+    LANGUAGES,
+    Formatted,
+    dump,
+    fmt,
+    format_file,
+    has_comments,
+    input_language,
+    load,
+    load_events,
+    load_mission,
+    parse,
+    summary,
+)
+from toolchain.validate import EXIT_INVALID_PLAN
+
+__all__ = [
+    "EXIT_INVALID_PLAN",
+    "LANGUAGES",
+    "PLAN_FORMATS",
+    "TARGET_SUFFIX",
+    "Formatted",
+    "NextMission",
+    "Outcome",
+    "PlanJob",
+    "ValidationJob",
+    "advance",
+    "convert_files",
+    "converted",
+    "dump",
+    "fmt",
+    "format_file",
+    "has_comments",
+    "input_language",
+    "ipc_plan",
+    "load",
+    "load_events",
+    "load_mission",
+    "minutes",
+    "output_format",
+    "parse",
+    "plan",
+    "plan_output",
+    "plan_text",
+    "planning_model",
+    "render",
+    "replan",
+    "show",
+    "summary",
+    "validate",
+    "validate_plan",
+]

@@ -1,0 +1,197 @@
+"""Jobs on missions: rendering their planning files, the next mission (``replan``,
+``advance``) and the report (``show``); every output goes through :mod:`toolchain.files`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+from toolchain import mission as mission_io
+from toolchain.diagnostics import HanmlError, fail
+from toolchain.files import check_targets, write_files
+from toolchain.mission import Mission
+from toolchain.pipeline.planning import model_name, rendered
+from toolchain.pipeline.sources import (
+    load_events,
+    load_mission,
+    mission_diagnostic,
+    mission_failure,
+)
+
+
+def _render_protected(path: Path) -> str | None:
+    """A rendered file nobody edited may be replaced; anything else needs --force."""
+    from toolchain.render.environment import file_state
+
+    state = file_state(path)
+    if not state.edited:
+        return None
+    return "was edited by hand" if state.rendered else "was not made by hanml render"
+
+
+def render(
+    mission_path: str | Path, model: str, out_dir: str | Path, force: bool = False
+) -> list[Path]:
+    """Render ``model`` for a mission into OUT/domain.anml and OUT/problem.anml.
+
+    Both files are checked before anything is written; a target that was edited by hand
+    (or not made by hanml) is left alone unless ``force``. Returns the files written.
+    """
+    model_name(model)
+    mission = load_mission(mission_path)
+    domain, problem, _ = rendered(mission, Path(mission_path), model)
+    out = Path(out_dir)
+    return write_files(
+        {out / "domain.anml": domain, out / "problem.anml": problem},
+        force=force,
+        elsewhere="render into another directory with -o",
+        protected=_render_protected,
+    )
+
+
+# ------------------------------------------------------------------------ replanning
+
+
+@dataclass(frozen=True)
+class NextMission:
+    """The next mission, written by :func:`replan` or :func:`advance`: what changed, and
+    notes for the operator (an edge explored again, actions still running)."""
+
+    path: Path
+    mission: Mission
+    changes: tuple[str, ...]
+    notes: tuple[str, ...] = ()
+
+
+def _write_next(
+    out: Path, mission: Mission, header: Sequence[str], inputs: dict[str, Path]
+) -> None:
+    text = "".join(f"# {line}\n" for line in header) + "\n" + mission_io.to_toml(mission)
+    write_files({out: text}, force=True, inputs=inputs)  # --force was checked before the work
+
+
+def replan(
+    mission_path: str | Path,
+    events_path: str | Path,
+    out: str | Path,
+    *,
+    name: str | None = None,
+    force: bool = False,
+) -> NextMission:
+    """Apply an events file to a mission and write the next mission to ``out`` (never over
+    an input; over an existing file only with ``force``). Nothing is written on error."""
+    from toolchain.mission.events import EventsError, apply_events
+
+    target = Path(out)
+    inputs = {"the mission": Path(mission_path), "the events file": Path(events_path)}
+    check_targets([target], force=force, inputs=inputs)
+    mission = load_mission(mission_path)
+    events = load_events(events_path)
+    try:
+        applied = apply_events(mission, events, name)
+    except EventsError as error:
+        raise mission_failure(error) from None
+    header = [
+        f"{applied.mission.name}: made by `hanml replan {mission_path} {events_path}`.",
+        "Format: docs/mission.md.",
+    ]
+    _write_next(target, applied.mission, header, inputs)
+    return NextMission(target, applied.mission, applied.changes, applied.notes)
+
+
+def advance(
+    mission_path: str | Path,
+    plan_path: str | Path,
+    until: Fraction | float,
+    out: str | Path,
+    *,
+    name: str | None = None,
+    force: bool = False,
+) -> NextMission:
+    """The mission after the plan (``hanml plan --json``) has run until minute ``until``,
+    written to ``out`` (the rules are in toolchain/mission/advance.py and docs/mission.md)."""
+    from toolchain.document import path_text, read_json_file
+    from toolchain.mission.advance import Activity, AdvanceError
+    from toolchain.mission.advance import advance as run
+    from toolchain.plan import fmt_time
+    from toolchain.simplify import clean_times
+
+    minute = until if isinstance(until, Fraction) else Fraction(str(until))
+    if minute < 0:
+        raise fail(
+            f"--until must be a minute ≥ 0, got {fmt_time(minute)}",
+            "--until T: minutes from the plan's start",
+        )
+    target = Path(out)
+    inputs = {"the mission": Path(mission_path), "the plan file": Path(plan_path)}
+    check_targets([target], force=force, inputs=inputs)
+    mission = load_mission(mission_path)
+    document = read_json_file(plan_path)
+    if document.problems:
+        raise HanmlError([document.locator.error(("vehicles",), p) for p in document.problems])
+    unit = document.time_unit(mission.units.time)
+    activities = []
+    located = {}  # each activity's place in the file, to position what is wrong with it
+    for action, where in zip(document.plan.actions, document.where, strict=True):
+        start, end = clean_times(action)
+        ref = path_text(where)
+        located[ref] = where
+        activities.append(Activity(action.name, action.arguments, start * unit, end * unit, ref))
+    try:
+        advanced = run(mission, activities, minute, source=str(plan_path), name=name)
+    except AdvanceError as error:
+        raise HanmlError(
+            document.locator.error(located[e.key_path], e.message)
+            if e.key_path in located
+            else mission_diagnostic(e)
+            for e in error.errors
+        ) from None
+    notes = list(advanced.notes)
+    if minute > advanced.plan_end:
+        notes.append(
+            f"minute {fmt_time(minute)} is past the plan's end "
+            f"(minute {fmt_time(advanced.plan_end)}): "
+            "the state at its end"
+        )
+    header = [
+        f"{advanced.mission.name} at minute {fmt_time(minute)} of {plan_path}: "
+        "made by `hanml advance`.",
+        "Format: docs/mission.md.",
+    ]
+    _write_next(target, advanced.mission, header, inputs)
+    return NextMission(target, advanced.mission, advanced.changes, tuple(notes))
+
+
+# -------------------------------------------------------------------------- reports
+
+
+def show(
+    mission_path: str | Path,
+    plan_path: str | Path | None,
+    out: str | Path,
+    force: bool = False,
+) -> Path:
+    """Draw the mission's map (and the plan's timelines) into ``out`` (.html or .svg).
+
+    The plan is the JSON of ``hanml plan --json``, checked against the mission. ``out`` is
+    written atomically, never over an input, and over an existing file only with ``force``.
+    """
+    from toolchain.report import REPORT_FORMATS, read_plan
+
+    target = Path(out)
+    suffix = target.suffix.lower()
+    if suffix not in REPORT_FORMATS:
+        raise fail(
+            f"{target}: unknown report format '{target.suffix}'",
+            "name the output report.html (a page) or report.svg (one picture)",
+        )
+    inputs = {"the mission": Path(mission_path)}
+    if plan_path is not None:
+        inputs["the plan file"] = Path(plan_path)
+    check_targets([target], force=force, inputs=inputs)
+    mission = load_mission(mission_path)
+    plan = read_plan(plan_path, mission) if plan_path is not None else None
+    write_files({target: REPORT_FORMATS[suffix](mission, plan)}, force=True, inputs=inputs)
+    return target

@@ -1,0 +1,314 @@
+"""Planning jobs: the model to plan, solving with Aries, the independent validator on the
+planner's plan and on the user's plan files, and what ``plan`` and ``validate`` print."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from toolchain.chronicles.model import Model
+from toolchain.diagnostics import Diagnostic, HanmlError, NotExpressible
+from toolchain.mission import Mission
+from toolchain.pipeline.outcome import Outcome, lines
+from toolchain.pipeline.sources import load, load_mission
+from toolchain.plan import Plan
+from toolchain.simplify import OperatorPlan
+from toolchain.validate import EXIT_INVALID_PLAN
+
+if TYPE_CHECKING:  # unified_planning is imported only when solving
+    from toolchain.render.cohoma import ModelName
+    from toolchain.solve import SolveResult
+    from toolchain.validate import Report, Violation
+
+PLAN_FORMATS = ("text", "json", "raw", "ipc")
+
+
+@dataclass(frozen=True)
+class PlanJob:
+    """A solved plan, ready to present."""
+
+    title: str
+    result: SolveResult
+    plan: Plan
+    operator: OperatorPlan
+    model: Model | None = None
+    """The model that was solved (the IPC writer reads its HDDL spellings)."""
+    validation: Report | None = None
+    """The independent validator's verdict on the plan (toolchain.validate)."""
+
+    @property
+    def violations(self) -> tuple[Violation, ...]:
+        return self.validation.violations if self.validation is not None else ()
+
+
+def template_bug(errors: Sequence[Diagnostic]) -> HanmlError:
+    return HanmlError(
+        [Diagnostic(None, "the rendered files do not check (a template bug):"), *errors]
+    )
+
+
+def model_name(model: str) -> ModelName:
+    """A model the templates know (natural or optimized), else a HanmlError."""
+    from toolchain.render.cohoma import MODELS
+
+    for known in MODELS:
+        if model == known:
+            return known
+    raise HanmlError(f"unknown model {model!r} (choose {' or '.join(MODELS)})")
+
+
+def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str, Model]:
+    """A mission rendered with ``model`` (a known one): the domain's and the problem's text,
+    and their checked model (a problem in it is a template bug)."""
+    from toolchain.anml.parser import parse_sources
+    from toolchain.chronicles.check import check
+    from toolchain.render.cohoma import render_model
+
+    domain, problem = render_model(mission, model_name(model), str(mission_path))
+    parsed = parse_sources(
+        [
+            (f"<{model} domain of {mission_path}>", domain),
+            (f"<{model} problem of {mission_path}>", problem),
+        ]
+    )
+    errors = check(parsed)
+    if errors:
+        raise template_bug(errors)
+    return domain, problem, parsed
+
+
+def planning_model(
+    inputs: Sequence[str | Path], model: str = "optimized"
+) -> tuple[Model, str, Mission | None]:
+    """The checked model to plan: a mission rendered in memory, or planning files."""
+    paths = [Path(p) for p in inputs]
+    if len(paths) == 1 and paths[0].suffix.lower() == ".toml":
+        model_name(model)
+        mission = load_mission(paths[0])
+        checked = rendered(mission, paths[0], model)[2]
+        return checked, f"{mission.name}, {model} model", mission
+    if any(p.suffix.lower() == ".toml" for p in paths):
+        raise HanmlError("plan takes one mission (.toml), or planning files (domain, problem)")
+    return load(paths), " + ".join(p.name for p in paths), None
+
+
+def plan(
+    inputs: Sequence[str | Path],
+    *,
+    model: str = "optimized",
+    mode: str = "anytime",
+    timeout: float | None = None,
+    max_depth: int | None = None,
+    on_plan: Callable[[Fraction, float], None] | None = None,
+) -> PlanJob:
+    """Render (for a mission), convert, solve with Aries, validate and simplify.
+
+    For a mission, the depth bound defaults to one chosen from the mission
+    (:func:`toolchain.render.cohoma.depth_bound`); for planning files it is the user's.
+    """
+    from toolchain.simplify import simplify
+    from toolchain.solve import DEFAULT_TIMEOUT, solve
+    from toolchain.validate import check_plan
+
+    checked, title, mission = planning_model(inputs, model)
+    if mission is not None and max_depth is None and mode != "first":
+        from toolchain.render.cohoma import depth_bound
+
+        max_depth = depth_bound(mission)
+    result = solve(
+        checked,
+        mode=mode,  # type: ignore[arg-type]
+        timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
+        max_depth=max_depth,
+        on_plan=on_plan,
+    ).raise_for_status()
+    assert result.plan is not None
+    vehicles = [v.name for v in mission.vehicles] if mission is not None else []
+    mpu = mission.units.time if mission is not None else Fraction(1)
+    validation = check_plan(checked, result.plan, minutes_per_unit=mpu)
+    info: dict[str, object] = {"status": result.status, "optimality": _verdict(result)}
+    if mission is not None:
+        info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
+    info["validated"] = validation.valid
+    operator = simplify(result.plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
+    return PlanJob(title, result, result.plan, operator, checked, validation)
+
+
+def _verdict(result: SolveResult) -> str:
+    if result.status == "optimal":
+        return "optimal" + (f" within depth {result.depth}" if result.depth is not None else "")
+    if result.timed_out:
+        return "best plan within the time limit; optimality not proven"
+    return "a plan; optimality not proven"
+
+
+def ipc_plan(job: PlanJob) -> str:
+    """The plan in the IPC 2020 hierarchical format (``toolchain.ipc``; HDDL spellings)."""
+    from toolchain.ipc import write_ipc
+
+    try:
+        return write_ipc(job.plan, job.model)
+    except NotExpressible as error:
+        raise HanmlError(f"the plan cannot be written in the IPC format: {error}") from None
+
+
+def output_format(chosen: str | None, *, json: bool = False, raw: bool = False) -> str:
+    """The one output format of ``--format`` and its aliases ``--json`` (``--format json``)
+    and ``--raw`` (``--format raw``): text by default; two different choices are an error."""
+    if chosen is not None and chosen not in PLAN_FORMATS:
+        raise HanmlError(f"unknown --format {chosen!r} ({', '.join(PLAN_FORMATS)})")
+    aliases = [name for name, on in (("json", json), ("raw", raw)) if on]
+    choices = {*aliases, *([chosen] if chosen is not None else [])}
+    if len(choices) > 1:
+        raise HanmlError("choose one of --format, --json and --raw")
+    return choices.pop() if choices else "text"
+
+
+def plan_text(job: PlanJob, output_format: str = "text") -> str:
+    """A solved plan as the CLI prints it: text timelines, the HMI's JSON, the raw plan or
+    the IPC format (:data:`PLAN_FORMATS`)."""
+    from toolchain import document, present
+
+    if output_format == "ipc":
+        return ipc_plan(job)
+    if output_format == "json":
+        return document.json_text(job.operator, job.plan)
+    if output_format == "raw":
+        return present.raw_text(job.plan)
+    if output_format == "text":
+        return present.text(job.operator, f"Plan for {job.title}")
+    raise HanmlError(f"unknown format {output_format!r} ({', '.join(PLAN_FORMATS)})")
+
+
+def plan_output(job: PlanJob, output_format: str = "text") -> Outcome:
+    """What ``hanml plan`` prints. A planner plan the independent validator rejects is never
+    shown as a plan: the violations go to stderr and the exit code is EXIT_INVALID_PLAN (8);
+    with ``raw`` the planner's plan is printed first, for whoever debugs it. Text and raw
+    plans end with the validator's verdict (JSON carries ``validated``; IPC is strict)."""
+    if job.violations:
+        count = len(job.violations)
+        err = [
+            f"error: the planner's plan is invalid ({count} violation{'s' if count > 1 else ''}):"
+        ]
+        err += [f"  - {v.message}" for v in job.violations[:10]]
+        if count > 10:
+            err.append(f"  ... and {count - 10} more")
+        err.append("  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan")
+        out = plan_text(job, "raw") if output_format == "raw" else ""
+        return Outcome(out, lines(*err), EXIT_INVALID_PLAN)
+    out = plan_text(job, output_format)
+    if output_format in ("text", "raw") and job.validation is not None:
+        verdict = "validated: the plan is valid"
+        if not job.validation.hierarchy_checked and job.validation.notes:
+            verdict += f" ({job.validation.notes[0]})"
+        out += lines(verdict)
+    return Outcome(out)
+
+
+# ------------------------------------------------------------------------ validation
+
+
+@dataclass(frozen=True)
+class ValidationJob:
+    """A plan file checked by the independent validator (toolchain.validate)."""
+
+    title: str
+    plan: Plan
+    report: Report
+    minutes_per_unit: Fraction
+
+
+def validate_plan(
+    inputs: Sequence[str | Path], plan_path: str | Path, model: str | None = None
+) -> ValidationJob:
+    """Check a plan file (``hanml plan --json``, or ``START: name(args) [D]`` lines) against
+    a mission (rendered with ``model``, else the model the JSON records, else optimized) or
+    planning files. The rules are in docs/validate.md."""
+    from toolchain.document import read_plan
+    from toolchain.validate import Violation, check_plan
+
+    document = read_plan(plan_path)
+    chosen = model or document.model or "optimized"
+    checked, title, mission = planning_model(inputs, chosen)
+    unit = document.time_unit(mission.units.time if mission is not None else None)
+    plan_ = document.plan
+    notes = list(document.notes)
+    if document.format == "text":
+        plan_, renamed = _match_case(checked, plan_)
+        if renamed:
+            notes.append(f"names matched ignoring case: {', '.join(renamed)}")
+    if model is not None and document.model is not None and model != document.model:
+        notes.append(f"the plan was made with the {document.model} model; checked with {model}")
+    report = check_plan(checked, plan_, minutes_per_unit=unit)
+    problems = tuple(Violation("document", p) for p in document.problems)
+    report = replace(
+        report, violations=problems + report.violations, notes=tuple(notes) + report.notes
+    )
+    return ValidationJob(title, plan_, report, unit)
+
+
+def validate(
+    inputs: Sequence[str | Path], model: str | None = None, show_all: bool = False
+) -> Outcome:
+    """``hanml validate INPUTS... PLAN``: exit 0 and ``valid: N actions, makespan mm:ss``, or
+    exit 1 and the violations (every one when there are at most 12 or ``show_all``, else
+    the first ten)."""
+    if len(inputs) < 2:
+        raise HanmlError("validate takes MISSION.toml PLAN, or DOMAIN PROBLEM PLAN")
+    job = validate_plan(inputs[:-1], inputs[-1], model)
+    report = job.report
+    out = [f"note: {note}" for note in report.notes]
+    if report.valid:
+        count = report.actions
+        makespan = minutes(report.makespan * job.minutes_per_unit)
+        out.append(f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}")
+        return Outcome(lines(*out))
+    violations = report.violations
+    shown = violations if show_all or len(violations) <= 12 else violations[:10]
+    out.append(f"invalid: {len(violations)} violation{'s' if len(violations) != 1 else ''}")
+    out += [f"  - {violation.message}" for violation in shown]
+    if len(shown) < len(violations):
+        out.append(f"  ... and {len(violations) - len(shown)} more (--all prints them)")
+    return Outcome(lines(*out), code=1)
+
+
+def _match_case(model: Model, plan_: Plan) -> tuple[Plan, list[str]]:
+    """IPC plans are often lower case: names unknown as written but matching one action or
+    object ignoring case are read as that one."""
+
+    def index(names: Sequence[str]) -> dict[str, str]:
+        lower: dict[str, list[str]] = {}
+        for name in names:
+            lower.setdefault(name.lower(), []).append(name)
+        return {k: v[0] for k, v in lower.items() if len(v) == 1}
+
+    action_names = {a.name for a in model.domain.actions}
+    object_names = {o.name for o in model.objects}
+    actions_ci, objects_ci = index(sorted(action_names)), index(sorted(object_names))
+    renamed: dict[str, str] = {}
+
+    def fix(name: str, known: set[str], lookup: dict[str, str]) -> str:
+        if name in known or name.lower() not in lookup:
+            return name
+        renamed[name] = lookup[name.lower()]
+        return lookup[name.lower()]
+
+    actions = tuple(
+        replace(
+            a,
+            name=fix(a.name, action_names, actions_ci),
+            arguments=tuple(fix(x, object_names, objects_ci) for x in a.arguments),
+        )
+        for a in plan_.actions
+    )
+    return Plan(actions, plan_.decomposition), [f"{k} as {v}" for k, v in sorted(renamed.items())]
+
+
+def minutes(value: Fraction) -> str:
+    """A time in minutes as the operator reads it (``mm:ss``)."""
+    from toolchain.present import clock
+
+    return clock(value)

@@ -1,0 +1,197 @@
+"""Reading the user's files: planning files (ANML, HDDL) into checked models, missions and
+events files, and the jobs on planning files alone (``check``, ``fmt``, ``dump``)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from toolchain import mission as mission_io
+from toolchain.chronicles.model import Model, Span
+from toolchain.diagnostics import Diagnostic, HanmlError, fail, read_source
+from toolchain.files import write_all_atomic
+from toolchain.mission import Mission
+from toolchain.pipeline.outcome import Outcome, lines
+
+if TYPE_CHECKING:
+    from toolchain.mission.events import Events
+
+ANML_SUFFIXES = (".anml",)
+HDDL_SUFFIXES = (".hddl",)
+LANGUAGES = ("anml", "hddl")
+
+
+def _language(path: Path) -> str:
+    if path.suffix.lower() in ANML_SUFFIXES:
+        return "anml"
+    if path.suffix.lower() in HDDL_SUFFIXES:
+        return "hddl"
+    raise fail(f"{path}: unknown file type '{path.suffix}'", "hanml reads .anml and .hddl files")
+
+
+def input_language(paths: Sequence[str | Path], language: str | None = None) -> str:
+    """The one language of files read together: by suffix, or ``language`` for all."""
+    if language is not None:
+        if language not in LANGUAGES:
+            raise HanmlError(f"unknown language {language!r} (choose anml or hddl)")
+        return language
+    found = {Path(p): _language(Path(p)) for p in paths}
+    if len(set(found.values())) > 1:
+        listing = ", ".join(f"{p} ({lang.upper()})" for p, lang in found.items())
+        raise fail(
+            f"cannot read ANML and HDDL files together: {listing}",
+            "give a domain and a problem in one language (hanml convert translates between them)",
+        )
+    return next(iter(found.values()))
+
+
+def parse(paths: Sequence[str | Path], language: str | None = None) -> Model:
+    """Read files together, in order, into one model (no semantic check).
+
+    The language is the files' suffix (``.anml``, ``.hddl``; one language per read), or
+    ``language`` for every file."""
+    if not paths:
+        raise HanmlError("no input files")
+    files = [Path(p) for p in paths]
+    if input_language(files, language) == "hddl":
+        from toolchain.hddl.parser import parse_files as parse_hddl
+
+        return parse_hddl(files)
+    from toolchain.anml.parser import parse_files
+
+    return parse_files(files)
+
+
+def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
+    """Read and check files together; every semantic problem is reported at once."""
+    from toolchain.chronicles.check import check
+
+    model = parse(paths, language)
+    errors = [d for d in check(model) if d.severity == "error"]
+    if errors:
+        raise HanmlError(errors)
+    return model
+
+
+def summary(model: Model) -> str:
+    d = model.domain
+    counts = [
+        (len(d.types), "type"),
+        (len(d.fluents), "fluent"),
+        (len(d.constants), "constant"),
+        (len(d.actions), "action"),
+        (len(d.tasks), "task"),
+        (len(d.methods), "method"),
+        (len(model.objects), "object"),
+    ]
+    return ", ".join(f"{n} {word}{'' if n == 1 else 's'}" for n, word in counts)
+
+
+def dump(model: Model) -> str:
+    from toolchain.anml.dump import dump_model
+
+    return dump_model(model)
+
+
+# --------------------------------------------------------------------- formatting
+
+
+@dataclass(frozen=True)
+class Formatted:
+    path: Path
+    original: str
+    formatted: str
+
+    @property
+    def changed(self) -> bool:
+        return self.original != self.formatted
+
+
+def format_file(path: str | Path) -> Formatted:
+    """The canonical form of one file (parsed alone: a domain, a problem, or both)."""
+    from toolchain.anml.parser import parse_text
+    from toolchain.anml.writer import write
+
+    file = Path(path)
+    if _language(file) == "hddl":
+        raise fail(
+            f"{file}: hanml fmt formats ANML files, not HDDL",
+            "hanml convert FILE... --to hddl writes canonical HDDL",
+        )
+    text = read_source(file)
+    return Formatted(file, text, write(parse_text(text, str(file))))
+
+
+def has_comments(text: str) -> bool:
+    from toolchain.anml.parser import _skip_comments
+
+    return _skip_comments(text) != text
+
+
+def fmt(
+    paths: Sequence[str | Path], *, check: bool = False, write: bool = False, force: bool = False
+) -> Outcome:
+    """``hanml fmt``: print the canonical text; or ``check`` (exit 1 when a file would
+    change); or ``write`` the changed files in place, all or none, refusing a file whose
+    comments formatting would drop unless ``force``."""
+    results = [format_file(p) for p in paths]
+    changed = [r for r in results if r.changed]
+    if check:
+        if changed:
+            return Outcome(err=lines(*(f"would reformat {r.path}" for r in changed)), code=1)
+        count = len(results)
+        return Outcome(out=lines(f"{count} file{'s' if count != 1 else ''} already canonical"))
+    if not write:
+        return Outcome(out="".join(r.formatted for r in results))
+    refused = [r for r in changed if has_comments(r.original)]
+    if refused and not force:
+        hint = "pass --force to rewrite anyway, or keep them with 'hanml fmt FILE'"
+        raise HanmlError(
+            Diagnostic(
+                None,
+                f"{r.path}: not rewritten: formatting would drop its comments",
+                hint if r is refused[-1] else None,
+            )
+            for r in refused
+        )
+    write_all_atomic({r.path: r.formatted for r in changed})
+    return Outcome(err=lines(*(f"reformatted {r.path}" for r in changed)))
+
+
+# ----------------------------------------------------------------------- missions
+
+
+def load_mission(path: str | Path) -> Mission:
+    """A validated mission; its problems become positioned diagnostics."""
+    try:
+        return mission_io.load_mission(path)
+    except mission_io.MissionError as error:
+        raise mission_failure(error) from None
+
+
+def load_events(path: str | Path) -> Events:
+    """A well-formed events file (not yet checked against a mission)."""
+    from toolchain.mission.events import EventsError
+    from toolchain.mission.events import load_events as read
+
+    try:
+        return read(path)
+    except EventsError as error:
+        raise mission_failure(error) from None
+
+
+def mission_failure(error: mission_io.MissionError) -> HanmlError:
+    """A mission's (or events file's) problems as positioned diagnostics."""
+    return HanmlError([mission_diagnostic(e) for e in error.errors])
+
+
+def mission_diagnostic(error: mission_io.MissionDiagnostic) -> Diagnostic:
+    span = None
+    if error.line is not None:
+        column = error.column or 1
+        span = Span(error.file, error.line, column, error.line, column + 1)
+    where = "" if span is not None else f"{error.file}: "
+    prefix = f"{error.key_path}: " if error.key_path else ""
+    return Diagnostic(span, f"{where}{prefix}{error.message}")
