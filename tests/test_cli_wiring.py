@@ -335,3 +335,24 @@ def test_a_real_process_shows_no_traceback(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr and len(proc.stderr.splitlines()) == 1
     (log,) = (tmp_path / "hanml").glob("hanml-internal-*.log")
     assert "command: hanml check " in log.read_text(encoding="utf-8")
+
+
+def test_a_writer_whose_text_does_not_read_back_is_an_internal_error(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Fault injection in the real pipeline: the HDDL writer writes a domain that does not
+    parse. That is hanml's bug, not the user's model: exit 3, the diagnostics in the log."""
+    from toolchain.hddl import writer
+
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    monkeypatch.setattr(writer, "write_domain", lambda *a, **k: "(define (domain d) (:bogus))\n")
+    out = tmp_path / "out"
+    result = runner.invoke(app, ["convert", *map(str, NATURAL), "--to", "hddl", "-o", str(out)])
+    assert result.exit_code == 3 and not out.exists()
+    assert result.stderr.startswith(
+        "internal error: WriterBug: the converted HDDL does not check (1 error; the first: "
+    )
+    (log,) = (tmp_path / "state" / "hanml").glob("hanml-internal-*.log")
+    text = log.read_text(encoding="utf-8")
+    assert "<converted HDDL>:1:21: error: unknown domain section ':bogus'" in text
+    assert "(define (domain d) (:bogus))" in text  # the line, quoted

@@ -8,7 +8,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, fail
 from toolchain.document.positions import Locator
 from toolchain.document.read import TEXT_HINT, PlanDocument, read_file, read_json
 from toolchain.plan import Plan, TimedAction
@@ -66,7 +66,7 @@ def read_text(text: str, file: str = "<plan>") -> PlanDocument:
                 raise _line_error(file, number, line, column, "an empty argument")
         actions.append(TimedAction(f"a{len(actions) + 1}", start, duration, name, args))
     if not actions:
-        raise HanmlError([Diagnostic(None, f"{file}: no action in the plan", TEXT_HINT)])
+        raise fail(f"{file}: no action in the plan", TEXT_HINT)
     return PlanDocument(Plan(tuple(actions)), "text", locator=Locator(file))
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError, read_source
+from toolchain.diagnostics import Diagnostic, HanmlError, fail, read_source
 from toolchain.document.positions import JsonPath, Locator, limited, path_text
 from toolchain.document.write import SCHEMA_VERSION
 from toolchain.plan import DecompositionNode, Plan, TimedAction, fmt_time
@@ -356,9 +356,7 @@ def _decode(text: str, file: str, hint: str) -> Any:
         span = Span(file, error.lineno, error.colno, error.lineno, error.colno + 1)
         raise HanmlError([Diagnostic(span, f"invalid JSON: {error.msg}", hint)]) from None
     except RecursionError:
-        raise HanmlError(
-            [Diagnostic(None, f"{file}: invalid JSON: nested too deeply", hint)]
-        ) from None
+        raise fail(f"{file}: invalid JSON: nested too deeply", hint) from None
 
 
 def read_json(text: str, file: str = "<plan>", need: Need = "plan") -> PlanDocument:

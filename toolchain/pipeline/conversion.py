@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Literal
 
 from toolchain.chronicles.model import Model
-from toolchain.diagnostics import Diagnostic, HanmlError, NotExpressible, fail
+from toolchain.diagnostics import Diagnostic, HanmlError, NotExpressible, fail, render_all
 from toolchain.files import write_files
 from toolchain.pipeline.sources import input_language, load
 
@@ -79,27 +79,39 @@ def converted(
         ) from None
 
 
+class WriterBug(Exception):
+    """Text a writer produced does not read back and check: a bug in hanml, never in the
+    user's files. The CLI reports it as an internal error; its diagnostics are in the log."""
+
+
 def _check_converted(files: dict[str, str], to: str) -> None:
-    """Read the written text back and check it: a failure is a writer bug, said so."""
+    """Read the written text back and check it: a failure is a :class:`WriterBug`."""
     from toolchain.chronicles.check import check
 
     names = sorted(files, key=lambda n: not n.startswith("domain"))
-    if to == "hddl":
-        from toolchain.hddl.parser import parse_text as parse_hddl
-
-        model = parse_hddl("".join(files[n] for n in names), "<converted HDDL>")
+    if to == "hddl":  # the HDDL reader reads a domain and its problem as one text
+        sources = {"<converted HDDL>": "".join(files[n] for n in names)}
     else:
-        from toolchain.anml.parser import parse_sources
+        sources = {f"<converted {n}>": files[n] for n in names}
+    try:
+        if to == "hddl":
+            from toolchain.hddl.parser import parse_text as parse_hddl
 
-        model = parse_sources([(f"<converted {n}>", files[n]) for n in names])
-    errors = [d for d in check(model) if d.severity == "error"]
+            model = parse_hddl(sources["<converted HDDL>"], "<converted HDDL>")
+        else:
+            from toolchain.anml.parser import parse_sources
+
+            model = parse_sources(list(sources.items()))
+        errors = [d for d in check(model) if d.severity == "error"]
+    except HanmlError as error:
+        errors = error.diagnostics
     if errors:
-        raise HanmlError(
-            [
-                Diagnostic(None, f"the converted {to.upper()} does not check (a writer bug):"),
-                *errors,
-            ]
+        count = f"{len(errors)} error{'s' if len(errors) > 1 else ''}"
+        bug = WriterBug(
+            f"the converted {to.upper()} does not check ({count}; the first: {errors[0].message})"
         )
+        bug.add_note(render_all(errors, sources))
+        raise bug
 
 
 def convert_files(

@@ -12,7 +12,7 @@ from typing import Any
 
 import jinja2
 
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import HanmlError, fail
 
 ROOT = Path(__file__).resolve().parents[2]
 DOMAINS = Path(os.environ.get("HANML_DOMAINS", ROOT / "domains"))
@@ -41,9 +41,7 @@ def render_template(name: str, context: dict[str, Any]) -> str:
     except jinja2.TemplateNotFound:
         raise HanmlError(f"template {name} not found in {DOMAINS}") from None
     except jinja2.TemplateSyntaxError as error:
-        raise HanmlError(
-            [Diagnostic(None, f"{error.filename}:{error.lineno}: template error: {error.message}")]
-        ) from None
+        raise fail(f"{error.filename}:{error.lineno}: template error: {error.message}") from None
     try:
         text = template.render(**context)
     except jinja2.UndefinedError as error:
