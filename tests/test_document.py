@@ -257,6 +257,10 @@ def test_the_schema_ids_and_shapes() -> None:
     )
     assert "vehicles: expected an array of timelines" in problems('{"vehicles": {}}', "view")
     assert "the document: missing key 'vehicles'" in problems('{"plan": {"actions": []}}', "view")
+    for depth in range(980, 1010, 3):  # whichever recursion gives up first: json's or ours
+        assert "nested too deeply" in problems('{"a": ' * depth + "1" + "}" * depth) or (
+            "not a plan document" in problems('{"a": ' * depth + "1" + "}" * depth)
+        )
     assert "nested too deeply" in problems("[" * 100_000 + "]" * 100_000)
 
 

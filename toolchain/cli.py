@@ -86,7 +86,8 @@ def _internal_error(error: Exception) -> None:
     log = write_internal_log(error)
     if os.environ.get("HANML_DEBUG") or log is None:
         traceback.print_exception(error, file=sys.stderr)
-    what = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+    said = str(error).strip().splitlines()
+    what = type(error).__name__ + (f": {said[0][:200]}" if said else "")
     where = f"the log: {log}" if log is not None else "the traceback above (no log was written)"
     _err(f"internal error: {what} — this is a bug in hanml; please report it with {where}")
 

@@ -112,24 +112,30 @@ def write_atomic(path: str | Path, text: str) -> None:
 def write_all_atomic(targets: Mapping[Path, str]) -> None:
     """Write every target or none: each text goes to a temporary file beside its target
     (fsynced, with the target's permissions, or the umask's for a new file), then each is
-    renamed over its target. On any failure the temporary files are removed."""
+    renamed over its target. On any failure the temporary files are removed; a file that
+    cannot be written (permissions, a full disk) is a HanmlError naming it."""
     staged: list[tuple[str, Path]] = []
     umask = os.umask(0)
     os.umask(umask)
+    current: Path | None = None
     try:
-        for target, text in targets.items():
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-            staged.append((tmp, target))
+        for current, text in targets.items():
+            current.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(
+                prefix=f".{current.name}.", suffix=".tmp", dir=current.parent
+            )
+            staged.append((tmp, current))
             with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
                 handle.write(text)
                 handle.flush()
                 os.fsync(handle.fileno())
-            mode = target.stat().st_mode & 0o777 if target.exists() else 0o666 & ~umask
+            mode = current.stat().st_mode & 0o777 if current.exists() else 0o666 & ~umask
             os.chmod(tmp, mode)
-        for tmp, target in staged:
-            os.replace(tmp, target)
-    except BaseException:
+        for tmp, current in staged:
+            os.replace(tmp, current)
+    except BaseException as error:
         for tmp, _ in staged:
             Path(tmp).unlink(missing_ok=True)
+        if isinstance(error, OSError) and current is not None:
+            raise HanmlError(f"cannot write {current}: {error.strerror or error}") from None
         raise

@@ -355,13 +355,14 @@ def _decode(text: str, file: str, hint: str) -> Any:
     except json.JSONDecodeError as error:
         span = Span(file, error.lineno, error.colno, error.lineno, error.colno + 1)
         raise HanmlError([Diagnostic(span, f"invalid JSON: {error.msg}", hint)]) from None
-    except RecursionError:
-        raise fail(f"{file}: invalid JSON: nested too deeply", hint) from None
 
 
 def read_json(text: str, file: str = "<plan>", need: Need = "plan") -> PlanDocument:
     """A JSON plan document, checked (see the module's docstring for ``need``)."""
-    return read_data(_decode(text, file, HINT), file, text, need)
+    try:
+        return read_data(_decode(text, file, HINT), file, text, need)
+    except RecursionError:  # json.loads, the positions and the decomposition recurse
+        raise fail(f"{file}: invalid JSON: nested too deeply", HINT) from None
 
 
 def read_data(

@@ -1,1 +1,1 @@
-"""Rendering: the one strict Jinja environment, the CoHoMa template context, and safe writes."""
+"""Rendering: the one strict Jinja environment, the CoHoMa template context, and the goldens."""
