@@ -26,6 +26,7 @@ for variables and labels.
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from fractions import Fraction
@@ -34,8 +35,6 @@ from pathlib import Path
 from typing import Any, cast
 
 from lark import Lark, Token, Tree
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
-from lark.lexer import PatternStr
 
 from toolchain.chronicles.model import (
     BOOL,
@@ -68,13 +67,8 @@ from toolchain.chronicles.model import (
     TypeDecl,
     ValueType,
 )
-from toolchain.diagnostics import (
-    Diagnostic,
-    HanmlError,
-    expected_words,
-    offset_position,
-    read_source,
-)
+from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source
+from toolchain.syntax import Unexpected, blank, describe, lalr, parse, point, span_of, unclosed
 
 __all__ = [
     "KIND_SUFFIX",
@@ -97,7 +91,7 @@ Node = Tree[Token] | Token
 @cache
 def _parser() -> Lark:
     """The LALR parser, built once per process."""
-    return Lark(GRAMMAR.read_text(encoding="utf-8"), parser="lalr", propagate_positions=True)
+    return lalr(GRAMMAR)
 
 
 # ------------------------------------------------------------------------- names
@@ -275,20 +269,7 @@ class _Reader:
     # -- positions and errors ---------------------------------------------------
 
     def span(self, node: Node) -> Span | None:
-        if isinstance(node, Token):
-            if node.line is None:
-                return None
-            return Span(
-                self.file,
-                node.line,
-                node.column or 1,
-                node.end_line or node.line,
-                node.end_column or (node.column or 1),
-            )
-        meta = node.meta
-        if getattr(meta, "empty", True):
-            return None
-        return Span(self.file, meta.line, meta.column, meta.end_line, meta.end_column)
+        return span_of(self.file, node)
 
     def head_span(self, name: Token, tree: Tree[Token]) -> Span | None:
         """From a name to the end of its ``( ... )``: where a caret under the name goes."""
@@ -1173,28 +1154,12 @@ _TERMINAL_WORDS = {
     "ARITH": "'+', '*' or '/'",
     "$END": "the end of the file",
 }
+_COMMENT = re.compile(r";[^\n]*")
+_TIMING_HINT = "say when it holds: (at start ...), (at end ...) or (over all ...)"
 
 
-def _describe(terminal: str) -> str:
-    if terminal in _TERMINAL_WORDS:
-        return _TERMINAL_WORDS[terminal]
-    for term in _parser().terminals:
-        if term.name == terminal and isinstance(term.pattern, PatternStr):
-            return f"'{term.pattern.value}'"
-    return terminal.lower()
-
-
-def _expected(terminals: Iterable[str]) -> str:
-    return expected_words(_describe(t) for t in terminals)
-
-
-def _blank_comments(text: str) -> str:
-    """The text with ``;`` comments blanked out (same length, so offsets stay valid)."""
-    out = []
-    for line in text.split("\n"):
-        cut = line.find(";")
-        out.append(line if cut < 0 else line[:cut] + " " * (len(line) - cut))
-    return "\n".join(out)
+def _expected(terminals: frozenset[str]) -> str:
+    return describe(_parser(), terminals, _TERMINAL_WORDS)
 
 
 def _word_at(text: str, offset: int) -> str:
@@ -1204,44 +1169,24 @@ def _word_at(text: str, offset: int) -> str:
     return text[offset:end] or text[offset : offset + 1]
 
 
-def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnostic:
-    clean = _blank_comments(text)
-    line = getattr(error, "line", None) or 1
-    column = getattr(error, "column", None) or 1
-    if isinstance(error, UnexpectedCharacters):
-        pos = error.pos_in_stream or 0
-        word = _word_at(text, pos)
-        span = Span(filename, line, column, line, column + len(word))
-        allowed = set(error.allowed or ())
-        hint: str | None = None
-        if "TIMING" in allowed:
-            hint = "say when it holds: (at start ...), (at end ...) or (over all ...)"
-        return Diagnostic(span, f"unexpected {word!r}; expected {_expected(allowed)}", hint)
-    assert isinstance(error, UnexpectedToken | UnexpectedEOF)
-    token = error.token
-    expected = set(error.expected) if isinstance(error, UnexpectedToken) else set()
-    if token.type == "$END" or isinstance(error, UnexpectedEOF):
-        depth: list[int] = []
-        for offset, char in enumerate(clean):
-            if char == "(":
-                depth.append(offset)
-            elif char == ")" and depth:
-                depth.pop()
-        if depth:
-            bl, bc = offset_position(text, depth[-1])
-            return Diagnostic(
-                Span(filename, bl, bc, bl, bc + 1),
-                "'(' is never closed",
-                "add ')' where this list ends",
-            )
-        last = len(clean.rstrip())
-        el, ec = offset_position(text, max(last - 1, 0))
-        return Diagnostic(
-            Span(filename, el, ec, el, ec + 1),
-            f"unexpected end of file; expected {_expected(expected)}",
-        )
+def _syntax_error(error: Unexpected, text: str, filename: str) -> Diagnostic:
+    expected = error.expected
+    if error.found is None:
+        word = _word_at(text, error.offset)
+        span = point(filename, error.line, error.column, len(word))
+        hint = _TIMING_HINT if "TIMING" in expected else None
+        return Diagnostic(span, f"unexpected {word!r}; expected {_expected(expected)}", hint)
+    clean = blank(text, _COMMENT)
+    if error.at_end:
+        opened = unclosed(clean, "(", ")")
+        if opened is not None:
+            span = point(filename, *offset_position(text, opened))
+            return Diagnostic(span, "'(' is never closed", "add ')' where this list ends")
+        span = point(filename, *offset_position(text, max(len(clean.rstrip()) - 1, 0)))
+        return Diagnostic(span, f"unexpected end of file; expected {_expected(expected)}")
+    token = error.found
     found = str(token)
-    span = Span(filename, line, column, line, column + max(len(found), 1))
+    span = point(filename, error.line, error.column, len(found))
     hint = None
     if token.type == "RPAR" and "RPAR" not in expected and token.start_pos is not None:
         closed = _closing_point(clean, token.start_pos)
@@ -1253,15 +1198,14 @@ def _syntax_error(error: UnexpectedInput, text: str, filename: str) -> Diagnosti
                 f"the '(' at {ol}:{oc} is already closed at {cl}:{cc}: look for an extra ')' there",
             )
     if "TIMING" in expected:
-        hint = "say when it holds: (at start ...), (at end ...) or (over all ...)"
+        hint = _TIMING_HINT
     elif token.type == "LPAR" and "MINUS" in expected:
         hint = "a type follows '-' as a name: '?x - location' (or '- (either a b)')"
     elif token.type == "RPAR" and expected == {"LPAR", "NAME"}:
         hint = "a type name follows '-': '?x - location'"
     elif token.type == "NAME" and "VARIABLE" in expected and "NAME" not in expected:
         hint = f"variables start with '?': '?{found}'"
-    message = f"unexpected {found!r}; expected {_expected(expected)}"
-    return Diagnostic(span, message, hint)
+    return Diagnostic(span, f"unexpected {found!r}; expected {_expected(expected)}", hint)
 
 
 def _closing_point(clean: str, offset: int) -> tuple[tuple[int, int], tuple[int, int]] | None:
@@ -1286,10 +1230,7 @@ def _closing_point(clean: str, offset: int) -> tuple[tuple[int, int], tuple[int,
 
 
 def _tree(text: str, filename: str) -> Tree[Token]:
-    try:
-        return _parser().parse(text)
-    except UnexpectedInput as error:
-        raise HanmlError([_syntax_error(error, text, filename)]) from None
+    return parse(_parser(), text, filename, _syntax_error)
 
 
 def parse_text(text: str, filename: str = "<string>") -> Model:
