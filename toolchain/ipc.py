@@ -17,20 +17,19 @@ subtask-ids``), ids being non-negative integers. The verifier ignores everything
 a temporal plan, which the format cannot say, are written as ``;`` lines *before* ``==>``
 (``; id start duration``): the verifier skips them.
 
-Names are the HDDL spelling when the model came from HDDL and the declaration can be read
-again at its span (``pick_up`` is written ``pick-up``, ``fill_action`` is written ``fill``),
-else the model's names.
+Names are the HDDL spelling when the model came from HDDL (the reader keeps it:
+:class:`~toolchain.hddl.names.Spellings`; ``pick_up`` is written ``pick-up``,
+``fill_action`` is written ``fill``), else the model's names.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
-from toolchain.chronicles.model import Chronicle, Model, Span, TaskDecl
+from toolchain.chronicles.model import Chronicle, Model, TaskDecl
 from toolchain.diagnostics import NotExpressible
+from toolchain.hddl.names import Spellings
 from toolchain.plan import DecompositionNode, Plan, fmt_time
 
 __all__ = [
@@ -50,33 +49,6 @@ ARROW = "->"
 
 # ---------------------------------------------------------------------------- names
 
-_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*")
-_KINDS = "type|fluent|task|action|method|obj"
-
-
-def _spelling(name: str, span: Span | None, lines: dict[str, list[str] | None]) -> str | None:
-    """The name written at ``span`` in an HDDL file, when the model name comes from it."""
-    if span is None or not span.file.lower().endswith(".hddl"):
-        return None
-    if span.file not in lines:
-        try:
-            lines[span.file] = Path(span.file).read_text(encoding="utf-8").splitlines()
-        except (OSError, UnicodeDecodeError):
-            lines[span.file] = None
-    text = lines[span.file]
-    if text is None or not 0 < span.line <= len(text):
-        return None
-    match = _NAME.match(text[span.line - 1], span.column - 1)
-    if match is None:
-        return None
-    token = match.group()
-    base = token.replace("-", "_")
-    if name.lower() == base.lower():
-        return token
-    if re.fullmatch(rf"{re.escape(base)}_(?:{_KINDS})\d*", name, re.IGNORECASE):
-        return token  # renamed by the reader for a clash: HDDL keeps the names apart
-    return None
-
 
 @dataclass
 class IpcNames:
@@ -89,22 +61,12 @@ class IpcNames:
 
     @classmethod
     def of(cls, model: Model | None) -> IpcNames:
-        names = cls()
+        """The HDDL spellings the reader kept in ``model`` (none for a model from ANML)."""
         if model is None:
-            return names
-        lines: dict[str, list[str] | None] = {}
-        domain, problem = model.domain, model.problem
-        for table, items in (
-            (names.tasks, [(t.name, t.span) for t in domain.tasks]),
-            (names.tasks, [(a.name, a.span) for a in domain.actions]),
-            (names.methods, [(m.name, m.span) for m in domain.methods]),
-            (names.objects, [(o.name, o.span) for o in (*domain.objects, *problem.objects)]),
-        ):
-            for name, span in items:
-                spelled = _spelling(name, span, lines)
-                if spelled is not None:
-                    table[name] = spelled
-        return names
+            return cls()
+        spelled = Spellings.of(model)
+        tasks = {**spelled.table("task"), **spelled.table("action")}
+        return cls(tasks, spelled.table("method"), spelled.table("object"))
 
     def task(self, name: str) -> str:
         return self.tasks.get(name, name)

@@ -16,6 +16,7 @@ Conventions
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias
@@ -415,6 +416,12 @@ class Model:
 
     domain: Domain = field(default_factory=Domain)
     problem: Problem = field(default_factory=Problem)
+    spellings: Mapping[str, Mapping[str, str]] = field(
+        default_factory=dict, compare=False, hash=False, repr=False
+    )
+    """How the source spelled the names a front end had to change, per kind of name:
+    model name → name in the file (HDDL's ``pick-up`` is ``pick_up`` here). Like a span,
+    it never takes part in equality; empty for ANML, whose names are kept as written."""
 
     @property
     def objects(self) -> tuple[ObjectDecl, ...]:

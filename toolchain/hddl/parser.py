@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from fractions import Fraction
 from functools import cache
@@ -68,20 +68,10 @@ from toolchain.chronicles.model import (
     ValueType,
 )
 from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source
+from toolchain.hddl.names import generated_label, local_names, model_names, sanitize
 from toolchain.syntax import Unexpected, blank, describe, lalr, parse, point, span_of, unclosed
 
-__all__ = [
-    "KIND_SUFFIX",
-    "RESERVED",
-    "RESERVED_LOCAL",
-    "RESERVED_TYPES",
-    "generated_label",
-    "local_names",
-    "model_names",
-    "parse_files",
-    "parse_text",
-    "sanitize",
-]
+__all__ = ["local_names", "model_names", "parse_files", "parse_text"]
 
 GRAMMAR = Path(__file__).with_name("hddl.lark")
 
@@ -92,96 +82,6 @@ Node = Tree[Token] | Token
 def _parser() -> Lark:
     """The LALR parser, built once per process."""
     return lalr(GRAMMAR)
-
-
-# ------------------------------------------------------------------------- names
-
-RESERVED = frozenset(
-    {"start", "end", "duration", "true", "false", "forall", "exists", "not"}
-    | {"and", "or", "xor", "implies"}
-)
-"""Names a fluent, task, action, method or object cannot keep: ``start``, ``end`` and
-``duration`` mean timepoints in a chronicle, the others are ANML keywords."""
-RESERVED_TYPES = frozenset({"boolean", "integer", "float", "rational"})
-"""Type names that are ANML's built-in types."""
-RESERVED_LOCAL = RESERVED | {"when", "goal", "timepoint", "variable"}
-"""Names a variable or a subtask label cannot keep."""
-
-KIND_SUFFIX = {
-    "type": "type",
-    "sv": "fluent",
-    "task": "task",
-    "action": "action",
-    "method": "method",
-    "object": "obj",
-    "var": "var",
-    "label": "label",
-}
-"""The suffix a renamed name gets: ``<name>_<suffix>``, then ``<name>_<suffix>2``..."""
-
-_GLOBAL_ORDER = ("type", "sv", "task", "action", "method")
-
-
-def sanitize(name: str) -> str:
-    """The model spelling of an HDDL name: ``-`` becomes ``_`` (ANML names have no ``-``)."""
-    return name.replace("-", "_")
-
-
-def _fresh(base: str, taken: set[str], reserved: frozenset[str], suffix: str) -> str:
-    if base not in taken and base not in reserved:
-        return base
-    candidate, index = f"{base}_{suffix}", 2
-    while candidate in taken or candidate in reserved:
-        candidate = f"{base}_{suffix}{index}"
-        index += 1
-    return candidate
-
-
-def model_names(decls: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
-    """Model names for global declarations, per kind, in declaration order.
-
-    ``decls`` maps a kind (``type``, ``sv``, ``task``, ``action``, ``method``, ``object``)
-    to the sanitized spellings of its declarations. Types, state variables, tasks,
-    actions and methods share one namespace in the model: a name keeps its spelling when
-    it is free, the first kind in that order winning; objects must differ from each
-    other and from state variables. A clash, or a reserved word, gives
-    ``<name>_<suffix>`` (:data:`KIND_SUFFIX`), numbered when that is taken too.
-    """
-    out: dict[str, list[str]] = {}
-    taken: set[str] = set()
-    for kind in _GLOBAL_ORDER:
-        reserved = RESERVED_TYPES if kind == "type" else RESERVED
-        names = []
-        for base in decls.get(kind, ()):
-            name = _fresh(base, taken, reserved, KIND_SUFFIX[kind])
-            taken.add(name)
-            names.append(name)
-        out[kind] = names
-    objects: set[str] = set(out["sv"])
-    out["object"] = []
-    for base in decls.get("object", ()):
-        name = _fresh(base, objects, RESERVED, KIND_SUFFIX["object"])
-        objects.add(name)
-        out["object"].append(name)
-    return out
-
-
-def local_names(bases: Sequence[str], visible: Iterable[str], suffix: str = "var") -> list[str]:
-    """Model names for the variables (or labels) of one chronicle, in order: each keeps
-    its spelling unless it is reserved, visible (an object or a state variable it would
-    hide) or already given to another one."""
-    taken = set(visible)
-    names = []
-    for base in bases:
-        name = _fresh(base, taken, RESERVED_LOCAL, suffix)
-        taken.add(name)
-        names.append(name)
-    return names
-
-
-def generated_label(index: int) -> str:
-    """The label of the ``index``-th subtask of a network written without labels."""
-    return f"task{index}"
 
 
 def _ph(namespace: str, key: str) -> str:
@@ -963,7 +863,7 @@ class _Reader:
     # -- the model ---------------------------------------------------------------------
 
     def model(self) -> Model:
-        names = self.assign_names()
+        names, spellings = self.assign_names()
         self.assign_eithers(names)
         types = [
             TypeDecl(
@@ -997,11 +897,14 @@ class _Reader:
             subtasks=tuple(s for _, s in htn.subtasks),
         )
         problem = Problem(objects=tuple(self.objects), init=init)
-        return cast(Model, _rewrite(Model(domain, problem), names))
+        model = cast(Model, _rewrite(Model(domain, problem), names))
+        return replace(model, spellings=spellings)
 
-    def assign_names(self) -> dict[str, str]:
-        """Every placeholder's model spelling."""
+    def assign_names(self) -> tuple[dict[str, str], dict[str, dict[str, str]]]:
+        """Every placeholder's model name, and the spelling of every global model name,
+        per kind."""
         names: dict[str, str] = {}
+        spelled: dict[str, list[str]] = {}
 
         def keys_of(placeholders: Iterable[str]) -> list[str]:
             return [p.split("\0")[2] for p in placeholders]
@@ -1020,12 +923,9 @@ class _Reader:
             table = self.symbols.get(kind, {})
             keys = list(dict.fromkeys([*keys, *table]))
             order[kind] = keys
-            spellings = (
-                {**{k: s.spelling for k, s in self.implicit.items()}} if kind == "type" else {}
-            )
-            decls[kind] = [
-                sanitize(table[k].spelling if k in table else spellings.get(k, k)) for k in keys
-            ]
+            implicit = {k: s.spelling for k, s in self.implicit.items()} if kind == "type" else {}
+            spelled[kind] = [table[k].spelling if k in table else implicit.get(k, k) for k in keys]
+            decls[kind] = [sanitize(spelling) for spelling in spelled[kind]]
         given = model_names(decls)
         for kind, keys in order.items():
             for key, name in zip(keys, given[kind], strict=True):
@@ -1036,20 +936,22 @@ class _Reader:
                 or names.get(_ph("action", key))
                 or sanitize(self.symbols["call"][key].spelling)
             )
-        domain_objects = {names[d.name] for d in self.constants}
-        all_objects = set(given["object"])
-        state_vars = [names[v.name] for v in (*self.predicates, *self.functions)]
+        # what a variable would hide: one set for the domain's chronicles, one for the
+        # problem's, shared (not copied) by every scope, so that this stays linear
+        state_vars = {names[v.name] for v in (*self.predicates, *self.functions)}
+        in_domain = {names[d.name] for d in self.constants} | state_vars
+        in_problem = set(given["object"]) | state_vars
+        no_labels: set[str] = set()
         for scope, labels in zip(self.scopes, self.label_scopes, strict=True):
-            visible = all_objects if scope in self.problem_scopes else domain_objects
+            visible = in_problem if scope in self.problem_scopes else in_domain
             table = self.symbols.get(scope, {})
-            local = local_names(
-                [sanitize(s.spelling) for s in table.values()], [*visible, *state_vars]
-            )
+            local = local_names([sanitize(s.spelling) for s in table.values()], visible)
             names.update({_ph(scope, k): n for k, n in zip(table, local, strict=True)})
             table = self.symbols.get(labels, {})
-            local = local_names([sanitize(s.spelling) for s in table.values()], (), "label")
+            local = local_names([sanitize(s.spelling) for s in table.values()], no_labels, "label")
             names.update({_ph(labels, k): n for k, n in zip(table, local, strict=True)})
-        return names
+        spellings = {kind: dict(zip(given[kind], spelled[kind], strict=True)) for kind in spelled}
+        return names, spellings
 
     def assign_eithers(self, names: dict[str, str]) -> None:
         """``(either a b)``: the nearest common ancestor of the alternatives. A variable

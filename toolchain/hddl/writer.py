@@ -27,9 +27,7 @@ Choices (``docs/hddl.md`` has the full list):
 from __future__ import annotations
 
 import itertools
-import re
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
@@ -62,7 +60,7 @@ from toolchain.chronicles.model import (
 )
 from toolchain.chronicles.scope import Context, SymbolTable, type_of
 from toolchain.diagnostics import NotExpressible
-from toolchain.hddl.parser import KIND_SUFFIX, generated_label, model_names
+from toolchain.hddl.names import generated_label, hddl_names
 
 __all__ = ["ObjectFluents", "write", "write_domain", "write_problem"]
 
@@ -71,83 +69,7 @@ _Build: TypeAlias = Callable[[Expr, Context], str]
 
 INDENT = "  "
 
-_HDDL_KEYWORDS = frozenset(
-    {"and", "or", "not", "imply", "forall", "exists", "when", "either", "assign"}
-    | {"increase", "decrease", "scale-up", "scale-down", "define", "domain", "problem"}
-)
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*\Z")
 _OPS = {"==": "=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
-
-
-# ------------------------------------------------------------------------- names
-
-
-def _strip(name: str, kind: str) -> str:
-    """The spelling the reader renamed into ``name`` (``shot_fluent`` → ``shot``)."""
-    match = re.fullmatch(rf"(.+)_{KIND_SUFFIX[kind]}\d*", name)
-    return match.group(1) if match else name
-
-
-def _clashes(groups: Iterable[Iterable[str]]) -> list[str]:
-    out = []
-    for group in groups:
-        seen: dict[str, str] = {}
-        for name in group:
-            if name.lower() in seen:
-                out.append(f"'{seen[name.lower()]}' and '{name}'")
-            seen.setdefault(name.lower(), name)
-    return out
-
-
-@dataclass
-class _Names:
-    """The HDDL spelling of every global name, by kind."""
-
-    types: dict[str, str] = field(default_factory=dict)
-    state_vars: dict[str, str] = field(default_factory=dict)
-    tasks: dict[str, str] = field(default_factory=dict)
-    actions: dict[str, str] = field(default_factory=dict)
-    methods: dict[str, str] = field(default_factory=dict)
-    objects: dict[str, str] = field(default_factory=dict)
-
-
-def _names(decls: dict[str, list[str]], called: set[str]) -> _Names:
-    """Original spellings where the reader would rename them back the same way; the
-    model names otherwise. HDDL is case-insensitive: names that differ only by case in
-    one HDDL namespace cannot be written. A subtask names a task or an action, so an
-    action that is a subtask somewhere must not share its name with a task."""
-
-    def groups(d: dict[str, list[str]]) -> list[list[str]]:
-        actions = [n for n, m in zip(d["action"], decls["action"], strict=True) if m in called]
-        return [d["type"], d["sv"], [*d["task"], *actions], d["method"], d["object"]]
-
-    problems = _clashes(groups(decls))
-    if problems:
-        raise NotExpressible(
-            "HDDL",
-            "names that differ only by case cannot be written in HDDL (it is "
-            f"case-insensitive): {', '.join(problems)}",
-        )
-    for kind, names in decls.items():
-        for name in names:
-            if not _NAME.match(name) or name.lower() in _HDDL_KEYWORDS:
-                raise NotExpressible("HDDL", f"{kind} name '{name}' cannot be written in HDDL")
-    recovered = {kind: [_strip(n, kind) for n in names] for kind, names in decls.items()}
-    chosen = decls
-    if model_names(recovered) == decls and not _clashes(groups(recovered)):
-        chosen = recovered
-    out = _Names()
-    tables = {
-        "type": out.types,
-        "sv": out.state_vars,
-        "task": out.tasks,
-        "action": out.actions,
-        "method": out.methods,
-        "object": out.objects,
-    }
-    for kind, names in decls.items():
-        tables[kind].update(zip(names, chosen[kind], strict=True))
-    return out
 
 
 # ----------------------------------------------------------------------- numbers
@@ -249,7 +171,7 @@ class _Writer:
             *[v for v in (*domain.fluents, *domain.constants) if self.is_predicate(v)],
             *[v for v in (*domain.fluents, *domain.constants) if not self.is_predicate(v)],
         ]
-        self.names = _names(
+        self.names = hddl_names(
             {
                 "type": [t.name for t in domain.types],
                 "sv": [v.name for v in self.state_vars],
@@ -286,15 +208,14 @@ class _Writer:
     def type_name(self, name: str) -> str:
         if name == ROOT_TYPE:
             return ROOT_TYPE
-        return self.names.types.get(name, name)
+        return self.names.name("type", name)
 
     def sv_name(self, name: str) -> str:
-        return self.names.state_vars.get(name, name)
+        return self.names.name("sv", name)
 
     def callable_name(self, name: str) -> str:
-        if name in self.names.tasks:
-            return self.names.tasks[name]
-        return self.names.actions.get(name, name)
+        tasks = self.names.tables.get("task", {})
+        return tasks[name] if name in tasks else self.names.name("action", name)
 
     def params(self, params: Sequence[Param], what: str) -> str:
         out = []
@@ -324,13 +245,13 @@ class _Writer:
             if symbol is not None and symbol.kind in ("param", "variable", "quantified"):
                 return f"?{expr.name}"
             if symbol is not None and symbol.kind == "object":
-                return self.names.objects.get(expr.name, expr.name)
+                return self.names.name("object", expr.name)
             if symbol is not None and symbol.kind == "duration":
                 return "?duration"
             if symbol is not None and symbol.is_state_var and self.object_valued(expr.name) is None:
                 return self.apply(expr, context, what)
             if symbol is None and not expr.args:
-                return self.names.objects.get(expr.name, expr.name)
+                return self.names.name("object", expr.name)
         raise NotExpressible(
             "HDDL", f"{what}: '{_show(expr)}' is not an object or a variable in HDDL"
         )
@@ -594,7 +515,7 @@ class _Writer:
         return True
 
     def action(self, action: Chronicle) -> list[str]:
-        name = self.names.actions.get(action.name, action.name)
+        name = self.names.name("action", action.name)
         what = f"action '{action.name}'"
         context = self.chronicle_context(action, what)
         if action.subtasks:
@@ -731,7 +652,7 @@ class _Writer:
         )
 
     def method(self, method: Chronicle) -> list[str]:
-        name = self.names.methods.get(method.name, method.name)
+        name = self.names.name("method", method.name)
         what = f"method '{method.name}'"
         context = self.chronicle_context(method, what)
         if method.effects:
@@ -752,7 +673,7 @@ class _Writer:
             raise ValueError(f"{what} refines no task")
         task = method.task
         args = "".join(" " + self.term(a, context, what) for a in task.args)
-        lines.append(f"{INDENT}:task ({self.names.tasks.get(task.name, task.name)}{args})")
+        lines.append(f"{INDENT}:task ({self.names.name('task', task.name)}{args})")
         if timed:
             self.requirements.add(":durative-actions")
             texts = [self.gd(c.expr, context, what) for c in durations]
@@ -866,9 +787,7 @@ class _Writer:
         tasks = []
         for task in domain.tasks:
             params = self.params(task.params, f"task '{task.name}'")
-            tasks.append(
-                f"(:task {self.names.tasks.get(task.name, task.name)} :parameters ({params}))"
-            )
+            tasks.append(f"(:task {self.names.name('task', task.name)} :parameters ({params}))")
         chronicles = [self.action(a) for a in domain.actions]
         chronicles += [self.method(m) for m in domain.methods]
         parts = [body] if body else []
@@ -883,7 +802,7 @@ class _Writer:
     def objects(self, objects: Sequence[ObjectDecl]) -> list[str]:
         lines = []
         for type_name, group in itertools.groupby(objects, key=lambda o: o.type):
-            names = " ".join(self.names.objects.get(o.name, o.name) for o in group)
+            names = " ".join(self.names.name("object", o.name) for o in group)
             lines.append(f"{names} - {self.type_name(type_name)}")
         return lines
 
