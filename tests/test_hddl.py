@@ -466,6 +466,36 @@ def test_writer_names_what_hddl_cannot_say() -> None:
         write_domain(clash)
 
 
+def test_requirements_are_read_off_the_written_form() -> None:
+    """What the text uses, it requires: ``xor`` is written with ``or`` and ``not``, an
+    ``exists`` with two conditions is a disjunction, a duration ``=`` is an equality."""
+    from toolchain.anml.parser import parse_text as anml
+    from toolchain.hddl.form import DomainForm, Method, Network, requirements
+
+    model = anml(
+        "type L; fluent boolean p(L l); fluent boolean q;\n"
+        "action a(L l) { [start] p(l) xor q; };\n"
+        "action b() { duration := 3; [start] exists (L l) { p(l); q; }; };\n"
+    )
+    text = write_domain(model)
+    assert "(or (and (p ?l) (not (q))) (and (not (p ?l)) (q)))" in text
+    assert "(exists (?l - L) (or (p ?l) (q)))" in text
+    head = text.splitlines()[1]
+    assert head == (
+        "  (:requirements :disjunctive-preconditions :durative-actions :equality "
+        ":existential-preconditions :hierarchy :negative-preconditions :typing)"
+    )
+    ordered = Network(((None, ("t",)), (None, ("t",))), True)
+    method = Method("m", (), ("t",), False, (), ((">", "?a", "1"),), ordered)
+    form = DomainForm("d", (), (), (), (), (("t", ()),), (), (method,))
+    assert requirements(form) == [
+        ":hierarchy",
+        ":method-preconditions",
+        ":numeric-fluents",
+        ":typing",
+    ]
+
+
 # --------------------------------------------------------------------- corpora
 
 
