@@ -28,31 +28,7 @@ from toolchain.anml.pieces import (
     is_effect_like,
     sort_pieces,
 )
-from toolchain.chronicles.model import (
-    START,
-    BoolType,
-    Chronicle,
-    Condition,
-    Constraint,
-    Effect,
-    Expr,
-    Interval,
-    IntType,
-    Model,
-    ObjectDecl,
-    ObjectType,
-    Op,
-    Param,
-    RealType,
-    Ref,
-    Span,
-    StateVar,
-    Subtask,
-    TaskDecl,
-    TimepointDecl,
-    TypeDecl,
-    ValueType,
-)
+from toolchain.chronicles import model as m
 
 
 class Builder(Shaping):
@@ -68,34 +44,34 @@ class Builder(Shaping):
         return Name(str(token), span)
 
     @v_args(meta=True)
-    def object_type(self, meta: Meta, children: list[Name]) -> ValueType:
-        return ObjectType(children[0].text, children[0].span)
+    def object_type(self, meta: Meta, children: list[Name]) -> m.ValueType:
+        return m.ObjectType(children[0].text, children[0].span)
 
     @v_args(meta=True)
-    def bool_type(self, meta: Meta, children: list[Any]) -> ValueType:
-        return BoolType(self._span(meta))
+    def bool_type(self, meta: Meta, children: list[Any]) -> m.ValueType:
+        return m.BoolType(self._span(meta))
 
     @v_args(meta=True)
-    def int_type(self, meta: Meta, children: list[Any]) -> ValueType:
+    def int_type(self, meta: Meta, children: list[Any]) -> m.ValueType:
         bounds = children[0]
         if bounds is None:
-            return IntType(span=self._span(meta))
+            return m.IntType(span=self._span(meta))
         lower, upper = bounds
         for value in (lower, upper):
             if value is not None and value.denominator != 1:
                 self._error(self._span(meta), f"integer bound {float(value)} is not an integer")
-        return IntType(
+        return m.IntType(
             None if lower is None else int(lower),
             None if upper is None else int(upper),
             self._span(meta),
         )
 
     @v_args(meta=True)
-    def real_type(self, meta: Meta, children: list[Any]) -> ValueType:
+    def real_type(self, meta: Meta, children: list[Any]) -> m.ValueType:
         bounds = children[0]
         if bounds is None:
-            return RealType(span=self._span(meta))
-        return RealType(bounds[0], bounds[1], self._span(meta))
+            return m.RealType(span=self._span(meta))
+        return m.RealType(bounds[0], bounds[1], self._span(meta))
 
     def range(self, children: list[Fraction | None]) -> tuple[Fraction | None, Fraction | None]:
         return children[0], children[1]
@@ -108,15 +84,15 @@ class Builder(Shaping):
         return None
 
     @v_args(meta=True)
-    def typed_param(self, meta: Meta, children: list[Any]) -> Param:
+    def typed_param(self, meta: Meta, children: list[Any]) -> m.Param:
         vtype, name = children
-        return Param(name.text, vtype, name.span)
+        return m.Param(name.text, vtype, name.span)
 
     def untyped_param(self, children: list[Name]) -> Untyped:
         return Untyped(children[0])
 
-    def param_list(self, children: list[Param | Untyped | None]) -> Params:
-        params: list[Param] = []
+    def param_list(self, children: list[m.Param | Untyped | None]) -> Params:
+        params: list[m.Param] = []
         for item in children:
             if item is None:
                 continue
@@ -128,7 +104,7 @@ class Builder(Shaping):
                         f"write its type before it, e.g. 'Location {item.name.text}'",
                     )
                     continue
-                params.append(Param(item.name.text, params[-1].type, item.name.span))
+                params.append(m.Param(item.name.text, params[-1].type, item.name.span))
             else:
                 params.append(item)
         return Params(tuple(params))
@@ -141,14 +117,14 @@ class Builder(Shaping):
         parent = names[1].text if len(names) > 1 else None
         if parent == "object":
             parent = None
-        decl = TypeDecl(names[0].text, parent, names[0].span)
+        decl = m.TypeDecl(names[0].text, parent, names[0].span)
         links = tuple(itertools.pairwise(names))
         return TypeStmt(decl, links)
 
-    def _state_var(self, meta: Meta, children: list[Any]) -> StateVar:
+    def _state_var(self, meta: Meta, children: list[Any]) -> m.StateVar:
         vtype, name = children[0], children[1]
-        params: tuple[Param, ...] = ()
-        default: Expr | None = None
+        params: tuple[m.Param, ...] = ()
+        default: m.Expr | None = None
         for item in children[2:]:
             if isinstance(item, Params):
                 params = item.params
@@ -156,7 +132,7 @@ class Builder(Shaping):
                 continue
             else:
                 default = self._expr(item, self._span(meta))
-        return StateVar(name.text, params, vtype, default, name.span)
+        return m.StateVar(name.text, params, vtype, default, name.span)
 
     @v_args(meta=True)
     def fluent_decl(self, meta: Meta, children: list[Any]) -> Header:
@@ -168,22 +144,22 @@ class Builder(Shaping):
 
     def instance_decl(self, children: list[Any]) -> Objects:
         vtype = children[0]
-        if not isinstance(vtype, ObjectType):
+        if not isinstance(vtype, m.ObjectType):
             self._error(vtype.span, f"instances must be of an object type, not {vtype}")
             return Objects(())
-        return Objects(tuple(ObjectDecl(n.text, vtype.name, n.span) for n in children[1:]))
+        return Objects(tuple(m.ObjectDecl(n.text, vtype.name, n.span) for n in children[1:]))
 
-    def task_decl(self, children: list[Any]) -> TaskDecl:
+    def task_decl(self, children: list[Any]) -> m.TaskDecl:
         name, params = children
-        return TaskDecl(name.text, params.params, name.span)
+        return m.TaskDecl(name.text, params.params, name.span)
 
     @v_args(meta=True)
-    def action_decl(self, meta: Meta, children: list[Any]) -> Chronicle:
+    def action_decl(self, meta: Meta, children: list[Any]) -> m.Chronicle:
         name, params, body = children
         return self._chronicle("action", name.text, params.params, None, body, name.span)
 
     @v_args(meta=True)
-    def method_decl(self, meta: Meta, children: list[Any]) -> Chronicle:
+    def method_decl(self, meta: Meta, children: list[Any]) -> m.Chronicle:
         name, params, task, body = children
         return self._chronicle("method", name.text, params.params, task, body, name.span)
 
@@ -194,13 +170,13 @@ class Builder(Shaping):
         self,
         kind: str,
         name: str,
-        params: tuple[Param, ...],
-        task: Ref | None,
+        params: tuple[m.Param, ...],
+        task: m.Ref | None,
         pieces: Iterable[Piece],
-        span: Span | None,
-    ) -> Chronicle:
+        span: m.Span | None,
+    ) -> m.Chronicle:
         fields = sort_pieces(pieces, self._error, top_level=False)
-        return Chronicle(
+        return m.Chronicle(
             kind="action" if kind == "action" else "method",
             name=name,
             params=params,
@@ -211,15 +187,15 @@ class Builder(Shaping):
 
     # -- statements ----------------------------------------------------------
 
-    def _timed(self, interval: Interval, item: object, span: Span | None) -> list[Piece]:
+    def _timed(self, interval: m.Interval, item: object, span: m.Span | None) -> list[Piece]:
         if isinstance(item, EffectRaw):
             return [self._effect(interval, item, span)]
         if isinstance(item, QuantEffects):
             return [self._effect(interval, e, span) for e in item.effects]
-        return [Condition(interval, cast(Expr, item), span)]
+        return [m.Condition(interval, cast(m.Expr, item), span)]
 
-    def _effect(self, interval: Interval, raw: EffectRaw, span: Span | None) -> Effect:
-        return Effect(interval, raw.target, raw.op, raw.value, raw.forall, (), span)
+    def _effect(self, interval: m.Interval, raw: EffectRaw, span: m.Span | None) -> m.Effect:
+        return m.Effect(interval, raw.target, raw.op, raw.value, raw.forall, (), span)
 
     @v_args(meta=True)
     def timed(self, meta: Meta, children: list[Any]) -> list[Piece]:
@@ -259,11 +235,11 @@ class Builder(Shaping):
                 "a 'when' condition needs a time",
                 "write e.g. 'when [start] x { [end] y := true; };'",
             )
-            interval = Interval(START, START)
-        condition = Condition(interval, self._expr(cond, span), cond.span)
+            interval = m.Interval(m.START, m.START)
+        condition = m.Condition(interval, self._expr(cond, span), cond.span)
         pieces: list[Piece] = []
         for piece in (p for stmt in stmts for p in stmt):
-            if isinstance(piece, Effect):
+            if isinstance(piece, m.Effect):
                 pieces.append(replace(piece, when=(condition, *piece.when)))
             else:
                 self._error(
@@ -282,8 +258,8 @@ class Builder(Shaping):
                 if is_effect_like(piece.item):
                     self._error(piece.span, "a goal cannot assign a value")
                     continue
-                pieces.append(Condition(interval, cast(Expr, piece.item), piece.span))
-            elif isinstance(piece, Condition):
+                pieces.append(m.Condition(interval, cast(m.Expr, piece.item), piece.span))
+            elif isinstance(piece, m.Condition):
                 pieces.append(piece)
             else:
                 self._error(
@@ -296,14 +272,14 @@ class Builder(Shaping):
     @v_args(meta=True)
     def subtask(self, meta: Meta, children: list[Any]) -> list[Piece]:
         label, ref = children
-        return [Subtask(label.text, ref.name, ref.args, self._span(meta))]
+        return [m.Subtask(label.text, ref.name, ref.args, self._span(meta))]
 
     def timepoints(self, children: list[Name]) -> list[Piece]:
-        return [TimepointDecl(n.text, n.span) for n in children]
+        return [m.TimepointDecl(n.text, n.span) for n in children]
 
     def variables(self, children: list[Any]) -> list[Piece]:
         vtype, *names = children
-        return [Param(n.text, vtype, n.span) for n in names]
+        return [m.Param(n.text, vtype, n.span) for n in names]
 
     @v_args(meta=True)
     def duration_in(self, meta: Meta, children: list[Any]) -> list[Piece]:
@@ -311,9 +287,9 @@ class Builder(Shaping):
         span = self._span(meta)
         if name.text != "duration":
             self._error(name.span, f"':in' only bounds 'duration', not '{name.text}'")
-        duration = Ref("duration", (), name.span)
-        expr = Op("and", (Op(">=", (duration, lower)), Op("<=", (duration, upper))), span)
-        return [Constraint(expr, span)]
+        duration = m.Ref("duration", (), name.span)
+        expr = m.Op("and", (m.Op(">=", (duration, lower)), m.Op("<=", (duration, upper))), span)
+        return [m.Constraint(expr, span)]
 
     @v_args(meta=True)
     def untimed(self, meta: Meta, children: list[Any]) -> list[Piece]:
@@ -329,5 +305,5 @@ class Builder(Shaping):
 
     # -- the file ------------------------------------------------------------
 
-    def start(self, items: list[Any]) -> Model:
+    def start(self, items: list[Any]) -> m.Model:
         return assemble(items, self._error)

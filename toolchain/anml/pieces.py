@@ -7,45 +7,24 @@ from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
-from toolchain.chronicles.model import (
-    Assignment,
-    Chronicle,
-    Condition,
-    Constraint,
-    Domain,
-    Effect,
-    EffectOp,
-    Expr,
-    Model,
-    ObjectDecl,
-    Op,
-    Param,
-    Problem,
-    Ref,
-    Span,
-    StateVar,
-    Subtask,
-    TaskDecl,
-    TimepointDecl,
-    TypeDecl,
-)
+from toolchain.chronicles import model as m
 
 
 class Report(Protocol):
     """Where a problem goes."""
 
-    def __call__(self, span: Span | None, message: str, hint: str | None = None) -> None: ...
+    def __call__(self, span: m.Span | None, message: str, hint: str | None = None) -> None: ...
 
 
 @dataclass(frozen=True)
 class Name:
     text: str
-    span: Span
+    span: m.Span
 
 
 @dataclass(frozen=True)
 class Params:
-    params: tuple[Param, ...]
+    params: tuple[m.Param, ...]
 
 
 @dataclass(frozen=True)
@@ -57,11 +36,11 @@ class Untyped:
 class EffectRaw:
     """``target op value`` before we know its interval."""
 
-    target: Ref
-    op: EffectOp
-    value: Expr
-    forall: tuple[Param, ...] = ()
-    span: Span | None = None
+    target: m.Ref
+    op: m.EffectOp
+    value: m.Expr
+    forall: tuple[m.Param, ...] = ()
+    span: m.Span | None = None
 
 
 @dataclass(frozen=True)
@@ -69,38 +48,38 @@ class QuantEffects:
     """``forall (...) { x := v; }``: effects under quantified variables."""
 
     effects: tuple[EffectRaw, ...]
-    span: Span | None = None
+    span: m.Span | None = None
 
 
 @dataclass(frozen=True)
 class Untimed:
     """A statement without an interval: a constraint, or an untimed assignment."""
 
-    item: Expr | EffectRaw | QuantEffects
-    span: Span | None = None
+    item: m.Expr | EffectRaw | QuantEffects
+    span: m.Span | None = None
 
 
 @dataclass(frozen=True)
 class TypeStmt:
-    decl: TypeDecl
+    decl: m.TypeDecl
     links: tuple[tuple[Name, Name], ...]  # chained `A < B < C`: (B, C)
 
 
 @dataclass(frozen=True)
 class Header:
     kind: str  # "fluent" | "constant"
-    var: StateVar
+    var: m.StateVar
 
 
 @dataclass(frozen=True)
 class Objects:
-    objects: tuple[ObjectDecl, ...]
+    objects: tuple[m.ObjectDecl, ...]
     in_domain: bool = False  # declared in a file that declares actions, tasks or methods
 
 
-Piece = Condition | Effect | Constraint | Subtask | TimepointDecl | Param | Untimed
+Piece = m.Condition | m.Effect | m.Constraint | m.Subtask | m.TimepointDecl | m.Param | Untimed
 
-EFFECT_OPS: dict[str, EffectOp] = {
+EFFECT_OPS: dict[str, m.EffectOp] = {
     ":=": ":=",
     ":+=": ":+=",
     ":increase": ":+=",
@@ -116,50 +95,44 @@ def is_effect_like(item: object) -> bool:
 # ------------------------------------------------------------------ sorting
 
 
+_FIELD: dict[type, str] = {
+    m.Param: "variables",
+    m.TimepointDecl: "timepoints",
+    m.Constraint: "constraints",
+    m.Condition: "conditions",
+    m.Effect: "effects",
+    m.Subtask: "subtasks",
+}
+"""The chronicle field (V, X, C, E, S) each kind of statement goes to."""
+
+
 def sort_pieces(pieces: Iterable[Piece], error: Report, *, top_level: bool) -> dict[str, Any]:
     """Distribute statements into V, X, C, E, S (and untimed values at top level)."""
-    out: dict[str, list[Any]] = {
-        "variables": [],
-        "timepoints": [],
-        "constraints": [],
-        "conditions": [],
-        "effects": [],
-        "subtasks": [],
-    }
-    values: list[Assignment] = []
+    out: dict[str, list[Any]] = {name: [] for name in _FIELD.values()}
+    values: list[m.Assignment] = []
     for piece in pieces:
-        if isinstance(piece, Param):
-            out["variables"].append(piece)
-        elif isinstance(piece, TimepointDecl):
-            out["timepoints"].append(piece)
-        elif isinstance(piece, Constraint):
-            out["constraints"].append(piece)
-        elif isinstance(piece, Condition):
-            out["conditions"].append(piece)
-        elif isinstance(piece, Effect):
-            out["effects"].append(piece)
-        elif isinstance(piece, Subtask):
-            out["subtasks"].append(piece)
+        if not isinstance(piece, Untimed):
+            out[_FIELD[type(piece)]].append(piece)
         elif isinstance(piece.item, EffectRaw):
             raw = piece.item
-            if raw.target == Ref("duration") and raw.op == ":=" and not top_level:
-                expr = Op("==", (raw.target, raw.value), raw.span)
-                out["constraints"].append(Constraint(expr, piece.span))
+            if raw.target == m.Ref("duration") and raw.op == ":=" and not top_level:
+                expr = m.Op("==", (raw.target, raw.value), raw.span)
+                out["constraints"].append(m.Constraint(expr, piece.span))
             elif top_level and raw.op == ":=":
-                values.append(Assignment(raw.target, raw.value, piece.span))
+                values.append(m.Assignment(raw.target, raw.value, piece.span))
             else:
                 _untimed_effect(piece.span, error)
         elif isinstance(piece.item, QuantEffects):
             _untimed_effect(piece.span, error)
         else:
-            out["constraints"].append(Constraint(piece.item, piece.span))
+            out["constraints"].append(m.Constraint(piece.item, piece.span))
     result: dict[str, Any] = {key: tuple(value) for key, value in out.items()}
     if top_level:
         result["values"] = tuple(values)
     return result
 
 
-def _untimed_effect(span: Span | None, error: Report) -> None:
+def _untimed_effect(span: m.Span | None, error: Report) -> None:
     error(
         span,
         "an effect needs a time",
@@ -167,17 +140,17 @@ def _untimed_effect(span: Span | None, error: Report) -> None:
     )
 
 
-def assemble(items: Iterable[Any], error: Report) -> Model:
+def assemble(items: Iterable[Any], error: Report) -> m.Model:
     """Group a sequence of parsed items (from one or several files) into a model."""
-    types: dict[str, TypeDecl] = {}
+    types: dict[str, m.TypeDecl] = {}
     links: list[tuple[Name, Name]] = []
-    constants: list[StateVar] = []
-    fluents: list[StateVar] = []
-    tasks: list[TaskDecl] = []
-    actions: list[Chronicle] = []
-    methods: list[Chronicle] = []
-    objects: list[ObjectDecl] = []
-    domain_objects: list[ObjectDecl] = []
+    constants: list[m.StateVar] = []
+    fluents: list[m.StateVar] = []
+    tasks: list[m.TaskDecl] = []
+    actions: list[m.Chronicle] = []
+    methods: list[m.Chronicle] = []
+    objects: list[m.ObjectDecl] = []
+    domain_objects: list[m.ObjectDecl] = []
     pieces: list[Piece] = []
     for item in items:
         if isinstance(item, TypeStmt):
@@ -196,9 +169,9 @@ def assemble(items: Iterable[Any], error: Report) -> Model:
             (fluents if item.kind == "fluent" else constants).append(item.var)
         elif isinstance(item, Objects):
             (domain_objects if item.in_domain else objects).extend(item.objects)
-        elif isinstance(item, TaskDecl):
+        elif isinstance(item, m.TaskDecl):
             tasks.append(item)
-        elif isinstance(item, Chronicle):
+        elif isinstance(item, m.Chronicle):
             (actions if item.kind == "action" else methods).append(item)
         else:
             pieces.extend(item)
@@ -221,8 +194,8 @@ def assemble(items: Iterable[Any], error: Report) -> Model:
             )
     fields = sort_pieces(pieces, error, top_level=True)
     values = fields.pop("values")
-    init = Chronicle(kind="initial", name="initial", **fields)
-    domain = Domain(
+    init = m.Chronicle(kind="initial", name="initial", **fields)
+    domain = m.Domain(
         tuple(types.values()),
         tuple(constants),
         tuple(fluents),
@@ -231,4 +204,4 @@ def assemble(items: Iterable[Any], error: Report) -> Model:
         tuple(methods),
         tuple(domain_objects),
     )
-    return Model(domain, Problem(tuple(objects), values, init))
+    return m.Model(domain, m.Problem(tuple(objects), values, init))

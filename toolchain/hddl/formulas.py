@@ -219,13 +219,19 @@ class Formulas(Transformer[Token, object]):
     def f_head(self, meta: Meta, children: list[Token]) -> m.Ref:
         return self.apply("sv", children[0], children[1:], meta)
 
-    # -- durative conditions ----------------------------------------------------------
+    # -- lists of conditions and of effects ------------------------------------------
+    # ``()`` is nothing, ``(and ...)`` the items of its parts, in order
 
-    def da_empty(self, children: list[object]) -> list[m.Condition]:
+    def nothing(self, children: list[object]) -> list[object]:
         return []
 
-    def da_and(self, children: list[list[m.Condition]]) -> list[m.Condition]:
-        return [c for child in children for c in child]
+    def together(self, children: list[list[object]]) -> list[object]:
+        return [item for child in children for item in child]
+
+    da_empty = eff_empty = daeff_empty = nothing
+    da_and = eff_and = daeff_and = together
+
+    # -- durative conditions ----------------------------------------------------------
 
     def da_timed(self, children: list[Any]) -> list[m.Condition]:
         token, gd = children
@@ -236,12 +242,6 @@ class Formulas(Transformer[Token, object]):
         return [replace(c, expr=m.Quant("forall", params, (c.expr,), c.span)) for c in conditions]
 
     # -- effects ------------------------------------------------------------------------
-
-    def eff_empty(self, children: list[object]) -> list[m.Effect]:
-        return []
-
-    def eff_and(self, children: list[list[m.Effect]]) -> list[m.Effect]:
-        return [e for child in children for e in child]
 
     def eff_forall(self, children: list[object]) -> list[m.Effect]:
         params, effects = children
@@ -275,12 +275,6 @@ class Formulas(Transformer[Token, object]):
         return children[0]
 
     # -- durative effects ------------------------------------------------------------
-
-    def daeff_empty(self, children: list[object]) -> list[m.Effect]:
-        return []
-
-    def daeff_and(self, children: list[list[m.Effect]]) -> list[m.Effect]:
-        return [e for child in children for e in child]
 
     def daeff_timed(self, children: list[object]) -> list[m.Effect]:
         token, effects = children

@@ -8,73 +8,25 @@ with placeholder names; :mod:`.symbols` gives them their model names.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass, field, replace
-from typing import Any, cast
+from typing import cast
 
 from lark import Token, Tree
 from lark.visitors import Interpreter
 
 from toolchain.chronicles import model as m
-from toolchain.hddl.formulas import AT_END, AT_START, Formulas, conjuncts_of, expr
-from toolchain.hddl.names import generated_label
+from toolchain.hddl.formulas import AT_END, Formulas
+from toolchain.hddl.networks import Definitions, Network
 from toolchain.hddl.symbols import Symbol, Symbols, TypeInfo, key_of, ph, rewrite
 
 __all__ = ["Reader"]
 
-
-@dataclass
-class _Network:
-    """What a method or the problem's ``:htn`` holds besides conditions and effects."""
-
-    params: tuple[m.Param, ...] = ()
-    duration: list[m.Constraint] = field(default_factory=list)
-    conditions: list[m.Condition] = field(default_factory=list)
-    subtasks: list[m.Subtask] = field(default_factory=list)
-    chain: list[m.Constraint] = field(default_factory=list)
-    orderings: list[m.Constraint] = field(default_factory=list)
-    constraints: list[m.Constraint] = field(default_factory=list)
-
-    def ordered_constraints(self) -> tuple[m.Constraint, ...]:
-        """Always in this order: duration, orderings, the rest."""
-        return (*self.duration, *self.chain, *self.orderings, *self.constraints)
-
-
-_KEY_WORDS = {
-    "parameters": ":parameters",
-    "precondition": ":precondition",
-    "effect_key": ":effect",
-    "da_effect_key": ":effect",
-    "duration": ":duration",
-    "condition": ":condition",
-    "method_task": ":task",
-    "subtasks": ":subtasks",
-    "ordering": ":ordering",
-    "constraints": ":constraints",
-}
-
-_KEY_HINTS = {
-    "task": "a task has ':parameters' only",
-    "action": "an action has ':parameters', ':precondition' and ':effect' (a durative one "
-    "':duration', ':condition' and ':effect')",
-    "method": "a method has ':parameters', ':task', ':precondition', ':subtasks' (or "
-    "':ordered-subtasks'), ':ordering' and ':constraints'",
-    "the": "':htn' has ':parameters', ':subtasks' (or ':ordered-subtasks'), ':ordering' and "
-    "':constraints'",
-}
 
 _SECTIONS = {
     "domain": ":requirements :types :constants :predicates :functions :task :action "
     ":durative-action :method :durative-method",
     "problem": ":domain :requirements :objects :htn :init :goal",
 }
-
-
-def _source_name(node: Any) -> str:
-    """The source text of a bare name in an ordering, for messages."""
-    if isinstance(node, Tree) and node.children and isinstance(node.children[0], Token):
-        return str(node.children[0])
-    return "..."
 
 
 @dataclass
@@ -90,10 +42,10 @@ class _Read:
     objects: list[m.ObjectDecl] = field(default_factory=list)
     init: list[m.Effect] = field(default_factory=list)
     goals: list[m.Condition] = field(default_factory=list)
-    htn: _Network | None = None
+    htn: Network | None = None
 
 
-class Reader(Interpreter[Token, None]):
+class Reader(Definitions, Interpreter[Token, None]):
     """Reads lark's trees (one per file) into model pieces with placeholder names."""
 
     def __init__(self) -> None:
@@ -105,12 +57,6 @@ class Reader(Interpreter[Token, None]):
     def read(self, tree: Tree[Token], filename: str) -> None:
         self.s.file = filename
         self.visit(tree)
-
-    def formula(self, tree: Any) -> Any:
-        return self.formulas.transform(tree)
-
-    def conjuncts(self, tree: Any) -> tuple[m.Expr, ...]:
-        return conjuncts_of(self.formula(tree))
 
     # -- files and sections ---------------------------------------------------------
 
@@ -251,32 +197,8 @@ class Reader(Interpreter[Token, None]):
 
     # -- tasks and chronicles ------------------------------------------------------
 
-    def keys(self, trees: list[Any], owner: str) -> dict[str, Tree[Token]]:
-        """The ``:key value`` pairs of a definition; a key given twice is an error."""
-        out: dict[str, Tree[Token]] = {}
-        for tree in cast(list[Tree[Token]], trees):
-            if tree.data == "other_key":
-                keyword = cast(Token, tree.children[0])
-                hint = _KEY_HINTS.get(owner.split()[0])
-                self.s.error(self.s.span(keyword), f"unknown key '{keyword}' in {owner}", hint)
-                continue
-            name = "subtasks" if tree.data == "ordered_subtasks" else tree.data
-            if name in out:
-                self.s.error(self.s.span(tree), f"{owner} has two '{_KEY_WORDS[name]}' keys")
-                continue
-            out[name] = tree
-        return out
-
-    def parameters(self, keys: dict[str, Tree[Token]], *, variable: bool) -> tuple[m.Param, ...]:
-        if "parameters" not in keys:
-            return ()
-        typed = self.s.typed_tree(cast(Tree[Token], keys["parameters"].children[0]))
-        return self.s.params(typed, variable=variable)
-
     def task(self, tree: Tree[Token]) -> None:
-        name = cast(Token, tree.children[0])
-        keys = self.keys(tree.children[1:], f"task '{name}'")
-        self.s.new_scope()
+        name, keys = self.begin(tree, "task")
         params = self.parameters(keys, variable=False)
         for key in ("precondition", "effect_key"):
             if key in keys:
@@ -294,33 +216,24 @@ class Reader(Interpreter[Token, None]):
         self.chronicle_of_action(tree, durative=True)
 
     def chronicle_of_action(self, tree: Tree[Token], *, durative: bool) -> None:
-        name = cast(Token, tree.children[0])
-        keys = self.keys(tree.children[1:], f"action '{name}'")
-        self.s.new_scope(durative=durative)
+        name, keys = self.begin(tree, "action", durative=durative)
         params = self.parameters(keys, variable=True)
         constraints: list[m.Constraint] = []
-        conditions: list[m.Condition] = []
-        effects: list[m.Effect] = []
-        if durative:
+        if not durative:
+            conditions = self.preconditions(keys)
+            effects = self.read_key(keys, "effect_key")
+        else:
             if "duration" in keys:
-                constraints.extend(self.duration(keys["duration"]))
+                constraints = self.duration(keys["duration"])
             else:
                 self.s.error(
                     self.s.span(name),
                     f"durative action '{name}' has no ':duration'",
                     "add e.g. ':duration (= ?duration 5)'",
                 )
-            if "condition" in keys:
-                conditions.extend(self.formula(keys["condition"].children[0]))
-            if "da_effect_key" in keys:
-                effects.extend(self.formula(keys["da_effect_key"].children[0]))
-        else:
-            if "precondition" in keys:
-                gd = keys["precondition"].children[0]
-                conditions.extend(m.Condition(AT_START, e, e.span) for e in self.conjuncts(gd))
-            if "effect_key" in keys:
-                effects.extend(self.formula(keys["effect_key"].children[0]))
-        chronicle = m.Chronicle(
+            conditions = self.read_key(keys, "condition")
+            effects = self.read_key(keys, "da_effect_key")
+        action = m.Chronicle(
             kind="action",
             name=self.s.symbol("action", name),
             params=params,
@@ -329,7 +242,7 @@ class Reader(Interpreter[Token, None]):
             effects=tuple(effects),
             span=self.s.span(name),
         )
-        self.out.actions.append(chronicle)
+        self.out.actions.append(action)
         self.s.durative = False
 
     def method(self, tree: Tree[Token]) -> None:
@@ -339,20 +252,15 @@ class Reader(Interpreter[Token, None]):
         self.chronicle_of_method(tree, durative=True)
 
     def chronicle_of_method(self, tree: Tree[Token], *, durative: bool) -> None:
-        name = cast(Token, tree.children[0])
-        keys = self.keys(tree.children[1:], f"method '{name}'")
-        self.s.new_scope(durative=durative)
+        name, keys = self.begin(tree, "method", durative=durative)
         network = self.network(keys)
         task: m.Ref | None = None
         if "method_task" in keys:
             task = self.formulas.apply("call", *self.head(keys["method_task"]))
         else:
-            self.s.error(
-                self.s.span(name),
-                f"method '{name}' has no ':task'",
-                "add e.g. ':task (deliver ?p ?l)'",
-            )
-        chronicle = m.Chronicle(
+            hint = "add e.g. ':task (deliver ?p ?l)'"
+            self.s.error(self.s.span(name), f"method '{name}' has no ':task'", hint)
+        method = m.Chronicle(
             kind="method",
             name=self.s.symbol("method", name),
             params=network.params,
@@ -362,110 +270,8 @@ class Reader(Interpreter[Token, None]):
             subtasks=tuple(network.subtasks),
             span=self.s.span(name),
         )
-        self.out.methods.append(chronicle)
+        self.out.methods.append(method)
         self.s.durative = False
-
-    @staticmethod
-    def head(tree: Tree[Token]) -> tuple[Token, list[Token], Any]:
-        """``(name term...)``: the name, the terms, and where the list is."""
-        children = cast(list[Token], tree.children)
-        return children[0], children[1:], tree.meta
-
-    def duration(self, key: Tree[Token]) -> list[m.Constraint]:
-        gd = key.children[0]
-        if isinstance(gd, Tree) and gd.data == "gd_empty":
-            return []
-        return [m.Constraint(expr(self.formula(gd)), self.s.span(cast(Tree[Token], gd)))]
-
-    # -- task networks -----------------------------------------------------------------
-
-    def network(self, keys: dict[str, Tree[Token]]) -> _Network:
-        network = _Network(self.parameters(keys, variable=True))
-        if "duration" in keys:
-            network.duration.extend(self.duration(keys["duration"]))
-        if "precondition" in keys:
-            gd = keys["precondition"].children[0]
-            network.conditions.extend(m.Condition(AT_START, e, e.span) for e in self.conjuncts(gd))
-        if "condition" in keys:
-            network.conditions.extend(self.formula(keys["condition"].children[0]))
-        if "subtasks" in keys:
-            tree = keys["subtasks"]
-            self.subtasks(cast(Tree[Token], tree.children[-1]), network)
-            if tree.data == "ordered_subtasks":
-                for a, b in itertools.pairwise(network.subtasks):
-                    first = m.Ref(a.label or "", (), a.span)
-                    second = m.Ref(b.label or "", (), b.span)
-                    network.chain.append(_before(first, second, b.span))
-        if "ordering" in keys:
-            self.orderings(cast(Tree[Token], keys["ordering"].children[0]), network)
-        if "constraints" in keys:
-            self.s.labels = True
-            gd = keys["constraints"].children[0]
-            network.constraints.extend(m.Constraint(e, e.span) for e in self.conjuncts(gd))
-            self.s.labels = False
-        return network
-
-    def subtasks(self, tree: Tree[Token], network: _Network) -> None:
-        if tree.data == "no_subtasks":
-            items: list[Tree[Token]] = []
-        elif tree.data == "subtask_list":
-            items = cast(list[Tree[Token]], tree.children)
-        else:
-            items = [tree]
-        calls: list[tuple[Token | None, list[Token]]] = []
-        for sub in items:
-            children = cast(list[Token], sub.children)
-            labelled = sub.data == "labelled_subtask"
-            calls.append((children[0], children[1:]) if labelled else (None, children))
-        labels = self.s.tables[self.s.label_scope]
-        explicit = {str(label).lower() for label, _ in calls if label is not None}
-        for index, (label, (name, *args)) in enumerate(calls):
-            if label is None:
-                text = generated_label(index)
-                while text.lower() in explicit or text.lower() in labels:
-                    text += "_"
-                labels[text.lower()] = Symbol(text, None)
-                placeholder = ph(self.s.label_scope, text.lower())
-            else:
-                placeholder = self.s.symbol(self.s.label_scope, label)
-            task = self.s.symbol("call", name)
-            terms = tuple(self.s.term(a) for a in args)
-            network.subtasks.append(m.Subtask(placeholder, task, terms, self.s.span(name)))
-
-    def orderings(self, tree: Tree[Token], network: _Network) -> None:
-        if tree.data == "no_orders":
-            return
-        orders = cast(list[Tree[Token]], tree.children if tree.data == "order_list" else [tree])
-        for order in orders:
-            comp, left, right = order.children
-            op = str(cast(Tree[Token], comp).children[0])
-            span = self.s.span(order)
-            (a, bare_a), (b, bare_b) = self.order_point(left), self.order_point(right)
-            if bare_a and bare_b:
-                assert isinstance(a, m.Ref) and isinstance(b, m.Ref)
-                if op in ("<", ">"):
-                    first, second = (a, b) if op == "<" else (b, a)
-                    network.orderings.append(_before(first, second, span))
-                else:
-                    self.s.error(
-                        span,
-                        f"'({op} {_source_name(left)} {_source_name(right)})' orders nothing",
-                        "write '(< a b)': a ends before b starts",
-                    )
-                continue
-            ea = m.Ref("end", (a,), a.span) if bare_a else a
-            eb = m.Ref("start", (b,), b.span) if bare_b else b
-            comparison = m.Op(_COMPARISONS[op], (ea, eb), span)
-            network.orderings.append(m.Constraint(comparison, span))
-
-    def order_point(self, node: Any) -> tuple[m.Expr, bool]:
-        """A bare label (and True), or a timepoint expression (and False)."""
-        if isinstance(node, Tree) and node.data == "f_name":
-            return self.s.ref(self.s.label_scope, cast(Token, node.children[0])), True
-        self.s.labels = True
-        point = self.formula(node)
-        self.s.labels = False
-        return point, False
 
     # -- the problem ----------------------------------------------------------------------
 
@@ -518,7 +324,7 @@ class Reader(Interpreter[Token, None]):
             methods=tuple(out.methods),
             objects=tuple(out.constants),
         )
-        htn = out.htn or _Network()
+        htn = out.htn or Network()
         init = m.Chronicle(
             kind="initial",
             name="initial",
@@ -531,13 +337,3 @@ class Reader(Interpreter[Token, None]):
         problem = m.Problem(objects=tuple(out.objects), init=init)
         model = cast(m.Model, rewrite(m.Model(domain, problem), names))
         return replace(model, spellings=spellings)
-
-
-_COMPARISONS: dict[str, m.OpName] = {"=": "==", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
-
-
-def _before(a: m.Ref, b: m.Ref, span: m.Span | None) -> m.Constraint:
-    """``(< a b)``: ``end(a) < start(b)``."""
-    first = m.Ref("end", (a,), a.span)
-    second = m.Ref("start", (b,), b.span)
-    return m.Constraint(m.Op("<", (first, second), span), span)
