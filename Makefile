@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test format domains golden plan bench
+.PHONY: help install lint test test-slow format domains golden plan bench
 
 help: ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -30,8 +30,11 @@ format: $(STAMP) ## apply ruff's formatting and safe fixes
 plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
 	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized
 
-test: lint ## lint, then run the test suite
-	$(VENV)/bin/pytest
+test: lint ## lint, then the test suite without the tests marked slow (SLOW=1: with them)
+	$(VENV)/bin/pytest $(if $(SLOW),--slow)
+
+test-slow: ## lint, then the whole test suite, slow tests included (~15 min)
+	$(MAKE) test SLOW=1
 
 domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the templates
 	$(PY) -m toolchain.render.golden --domains $(if $(FORCE),--force)

@@ -1,14 +1,50 @@
-"""Shared test helpers: where the external corpora live, and small file writers."""
+"""Shared test helpers: markers, the hypothesis profiles, prerequisites that skip locally and
+fail on CI (the external corpora, a browser), and small file writers.
+
+Markers (registered in pyproject.toml; ``--strict-markers`` refuses any other):
+
+* ``slow``: deselected unless ``--slow`` is given (``make test-slow``). The default run keeps
+  one of each kind of slow thing; the rest is here.
+* ``aries``: the test runs the real Aries (a solve, or aries-val), itself or through a
+  fixture. ``-m "not aries"`` runs everything else in seconds. A test that starts Aries
+  without the marker fails, so the marker cannot go stale.
+
+Hypothesis: profile ``ci`` (derandomized, no deadline, no example database) when ``CI`` is
+set, else ``dev`` (random, no deadline); ``HYPOTHESIS_PROFILE`` chooses another.
+"""
 
 from __future__ import annotations
 
 import os
+import sys
+from collections.abc import Callable, Generator, Iterable
 from pathlib import Path
+from typing import Any, NoReturn
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+pytest_plugins = ["pytester"]  # tests/test_harness.py runs pytest on small test files
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures"
+
+
+# ------------------------------------------------------------------------ CI or not
+
+
+def on_ci() -> bool:
+    """Whether the suite runs on CI: ``CI`` is set to anything but empty, ``0`` or ``false``."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false")
+
+
+def missing(reason: str) -> NoReturn:
+    """Something a test needs is absent here: skip it with ``reason``, or fail on CI, where
+    nothing may be missing (a skip there would be a test that passes by not running)."""
+    if on_ci():
+        pytest.fail(f"{reason} (CI is set: this must be present)", pytrace=False)
+    # reported at the test, not here (pytest's own skip marks do the same)
+    raise pytest.skip.Exception(reason, _use_item_location=True)
 
 
 def corpora_dir() -> Path:
@@ -17,15 +53,101 @@ def corpora_dir() -> Path:
 
 
 def corpus(name: str) -> Path:
-    """One corpus folder; the calling test is skipped when it is absent."""
+    """One corpus folder; when it is absent the calling test is skipped, or fails on CI."""
     path = corpora_dir() / name
     if not path.is_dir():
-        pytest.skip(f"corpus {name!r} not found at {path} (set HANML_CORPORA)")
+        missing(f"corpus {name!r} not found at {path} (set HANML_CORPORA)")
     return path
 
 
+# ----------------------------------------------------------------------- hypothesis
+
+_HEALTH = [HealthCheck.too_slow]  # the shared 2-core machine makes generation slow at times
+settings.register_profile(
+    "ci", derandomize=True, deadline=None, database=None, print_blob=True,
+    suppress_health_check=_HEALTH,
+)  # fmt: skip
+settings.register_profile("dev", deadline=None, print_blob=True, suppress_health_check=_HEALTH)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if on_ci() else "dev"))
+
+
+# -------------------------------------------------------------------------- markers
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--slow", action="store_true", help="also run the tests marked slow (make test-slow)"
+    )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if config.getoption("--slow"):
+        return
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if not item.get_closest_marker("slow")]
+
+
+def _aries_command(args: Iterable[Any]) -> bool:
+    """Whether a process command line is up-aries starting the real Aries (``… serve
+    --address``, from its package's ``bin``); a fake executable is not Aries."""
+    argv = [str(a) for a in args] if isinstance(args, list | tuple) else [str(args)]
+    return "serve" in argv and "--address" in argv and "up_aries" in Path(argv[0]).parts
+
+
+class _AriesWatch:
+    """Which test starts Aries: an audit hook on ``subprocess.Popen`` (no import of up-aries,
+    which costs a second and a half, just to watch it)."""
+
+    current: str | None = None
+    started: set[str] = set()  # noqa: RUF012 (one watch per process)
+
+    @classmethod
+    def hook(cls, event: str, args: tuple[Any, ...]) -> None:
+        if event == "subprocess.Popen" and cls.current is not None and _aries_command(args[1]):
+            cls.started.add(cls.current)
+
+
+sys.addaudithook(_AriesWatch.hook)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(
+    item: pytest.Item, nextitem: pytest.Item | None
+) -> Generator[None, object, object]:
+    _AriesWatch.current = item.nodeid
+    try:
+        return (yield)
+    finally:
+        _AriesWatch.current = None
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(
+    item: pytest.Item, call: pytest.CallInfo[None]
+) -> Generator[None, pytest.TestReport, pytest.TestReport]:
+    report = yield
+    if (
+        call.when in ("setup", "call")
+        and item.nodeid in _AriesWatch.started
+        and not item.get_closest_marker("aries")
+        and report.outcome != "failed"
+    ):
+        report.outcome = "failed"
+        report.longrepr = (
+            f"{item.nodeid} started Aries (in its {call.when}, or a fixture's) but is not "
+            "marked: add @pytest.mark.aries"
+        )
+        _AriesWatch.started.discard(item.nodeid)  # reported once
+    return report
+
+
+# ---------------------------------------------------------------------------- files
+
+
 @pytest.fixture
-def write_file(tmp_path: Path):  # type: ignore[no-untyped-def]
+def write_file(tmp_path: Path) -> Callable[[str, str], Path]:
     def _write(name: str, text: str) -> Path:
         path = tmp_path / name
         path.write_text(text, encoding="utf-8")

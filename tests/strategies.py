@@ -371,6 +371,13 @@ def _names_in(node: object, found: set[str]) -> None:
                 _names_in(value, found)
 
 
+def names_in(node: object) -> set[str]:
+    """Every name in ``node``: types, fluents, objects, labels, parameters..."""
+    found: set[str] = set()
+    _names_in(node, found)
+    return found
+
+
 def rename(node: T, mapping: dict[str, str]) -> T:
     """``node`` with every name in ``mapping`` replaced (spans, ops and kinds untouched)."""
     if isinstance(node, tuple):
@@ -402,8 +409,7 @@ def models_with_keyword_names(draw: st.DrawFn) -> Model:
     replaced by words the grammar uses. Many of these cannot be written; the writer
     must then refuse (``ValueError``) rather than write text that reads back differently."""
     model = draw(models())
-    found: set[str] = set()
-    _names_in(model, found)
+    found = names_in(model)
     candidates = sorted(found - _KEEP)
     if not candidates:
         return model

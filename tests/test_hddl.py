@@ -537,9 +537,9 @@ def test_corpus_is_complete() -> None:
 
 def test_corpus_through_anml(tmp_path: Path) -> None:
     """HDDL → ANML → chronicles: the same model (so HDDL → ANML → HDDL is the identity)."""
+    from toolchain.anml import writer as anml_writer
     from toolchain.anml.parser import parse_files as anml_files
 
-    anml_writer = pytest.importorskip("toolchain.anml.writer")
     root = corpus("hddl21")
     model = parse_files([root / "Satellite/domain.hddl", root / "Satellite/problem.hddl"])
     domain, problem = tmp_path / "d.anml", tmp_path / "p.anml"

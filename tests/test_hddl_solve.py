@@ -2,14 +2,14 @@
 between ANML and HDDL (round trips, refusals, atomic writes), and the IPC 2020 domains
 solve with Aries.
 
-The corpus solve runs the ten fastest domains measured (docs/hddl.md, "Solving"); set
-``HANML_HDDL_ALL=1`` to run all 28 (the ones that do not solve are expected failures,
-with the reason measured).
+The corpus solve runs the ten fastest domains measured (docs/hddl.md, "Solving"); the
+other 18 are marked ``slow`` (``make test-slow``): the ones that do not solve are strict
+expected failures, with the reason measured, so a domain that starts solving fails the run
+until the table is updated.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -25,8 +25,6 @@ from toolchain.ipc import check_ipc, read_ipc
 
 runner = CliRunner()
 HDDL = FIXTURES / "hddl"
-ALL = bool(os.environ.get("HANML_HDDL_ALL"))
-ONLY_ALL = pytest.mark.skipif(not ALL, reason="slow: set HANML_HDDL_ALL=1")
 
 IPC2020 = [
     "2020-po-Monroe-Fully-Observable",
@@ -95,9 +93,9 @@ def _instance(name: str) -> list[Path]:
 def _solve_param(name: str) -> object:
     marks: list[pytest.MarkDecorator] = []
     if name not in FAST:
-        marks.append(ONLY_ALL)
+        marks.append(pytest.mark.slow)
     if name in UNSOLVED:
-        marks.append(pytest.mark.xfail(reason=UNSOLVED[name], strict=False))
+        marks.append(pytest.mark.xfail(reason=UNSOLVED[name], strict=True))
     return pytest.param(name, marks=marks, id=name)
 
 
@@ -193,7 +191,10 @@ def test_round_trip_object_functions(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(
     "name",
-    [pytest.param(n, marks=[ONLY_ALL] if n in SLOW_TO_CONVERT else [], id=n) for n in IPC2020],
+    [
+        pytest.param(n, marks=[pytest.mark.slow] if n in SLOW_TO_CONVERT else [], id=n)
+        for n in IPC2020
+    ],
 )
 def test_round_trip_corpus(name: str, tmp_path: Path) -> None:
     _round_trip(_instance(name), tmp_path)
@@ -326,6 +327,7 @@ def test_pipeline_convert_raises_hanml_errors(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------ solving
 
 
+@pytest.mark.aries
 def test_plan_reads_hddl_and_instantaneous_actions_take_no_time() -> None:
     files = _instance("2020-po-Transport")
     job = pipeline.plan(files, mode="first", timeout=60)
@@ -335,6 +337,7 @@ def test_plan_reads_hddl_and_instantaneous_actions_take_no_time() -> None:
     assert job.model is not None and check_ipc(pipeline.ipc_plan(job), job.model) == []
 
 
+@pytest.mark.aries
 @pytest.mark.parametrize("name", [_solve_param(n) for n in IPC2020])
 def test_ipc2020_domain_solves(name: str) -> None:
     files = _instance(name)

@@ -205,6 +205,7 @@ def test_hddl_spellings_come_back() -> None:
     assert anml.tasks == {} and anml.objects == {}
 
 
+@pytest.mark.aries
 def test_plan_format_ipc_on_an_hddl_problem() -> None:
     result = runner.invoke(app, ["plan", *map(str, NAMES), "--mode", "first", "--format", "ipc"])
     assert result.exit_code == 0, result.output
@@ -228,6 +229,7 @@ def test_plan_format_ipc_on_an_hddl_problem() -> None:
     assert not text.startswith(";")  # no times for an HDDL 1 plan
 
 
+@pytest.mark.aries
 def test_model_check_catches_wrong_names_and_decompositions() -> None:
     model = pipeline.load(NAMES)
     text = write_ipc(pipeline.plan(NAMES, mode="first").plan, model)
@@ -241,6 +243,7 @@ def test_model_check_catches_wrong_names_and_decompositions() -> None:
     )
 
 
+@pytest.mark.aries
 def test_plan_format_ipc_on_the_cohoma_plan() -> None:
     args = ["plan", *map(str, COHOMA), "--mode", "optimal", "--max-depth", "6", "-q"]
     result = runner.invoke(app, [*args, "--format", "ipc"])

@@ -106,6 +106,7 @@ NATURAL_DEPTH = 6  # step 1 needs six levels in both models
         ("step3", 7, 45, ["L1", "L2", "L7", "L8"]),
     ],
 )
+@pytest.mark.aries
 def test_reference_steps_give_the_papers_plans(
     step: str, depth: int, makespan: int, route: list[str]
 ) -> None:
@@ -127,6 +128,16 @@ def test_reference_steps_give_the_papers_plans(
         assert all(s.end > first_walk for s in secures), secures
 
 
+@pytest.mark.aries
+def test_natural_model_plans_step1() -> None:
+    """The one natural solve of the default run: a first plan, and it holds for the mission."""
+    job = pipeline.plan([STEPS / "step1.toml"], model="natural", mode="first", timeout=60)
+    assert job.result.status in ("solved", "optimal")
+    check_against_mission(load_mission(STEPS / "step1.toml"), job.plan)
+
+
+@pytest.mark.slow  # 30-60 s: proving optimality in the natural model
+@pytest.mark.aries
 def test_natural_model_gives_the_same_makespan_on_step1() -> None:
     job = pipeline.plan(
         [STEPS / "step1.toml"],
@@ -141,12 +152,14 @@ def test_natural_model_gives_the_same_makespan_on_step1() -> None:
     check_against_mission(load_mission(STEPS / "step1.toml"), job.plan)
 
 
+@pytest.mark.aries
 def test_first_mode_plans_are_valid_whatever_their_makespan() -> None:
     job = pipeline.plan([STEPS / "step2.toml"], mode="first", timeout=60)
     assert job.result.status in ("solved", "optimal")
     check_against_mission(load_mission(STEPS / "step2.toml"), job.plan)
 
 
+@pytest.mark.aries
 def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "--quiet"]
     text = runner.invoke(app, args)
@@ -173,6 +186,7 @@ def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     assert raw.startswith("actions:\n") and "decomposition:" in raw and "freedom" in raw
 
 
+@pytest.mark.aries
 def test_the_depth_bound_comes_from_the_mission() -> None:
     from toolchain.render.cohoma import depth_bound
 
@@ -183,12 +197,14 @@ def test_the_depth_bound_comes_from_the_mission() -> None:
     assert job.result.status == "optimal" and abs(job.operator.makespan - 28) <= 1
 
 
+@pytest.mark.aries
 def test_planning_files_directly() -> None:
     files = [ROOT / "domains/cohoma/optimized.anml", STEPS / "step1.optimized.anml"]
     job = pipeline.plan(files, mode="optimal", max_depth=6, timeout=60)
     assert abs(job.operator.makespan - 28) <= 1
 
 
+@pytest.mark.aries
 def test_unsolvable_within_the_bound_has_its_exit_code() -> None:
     result = runner.invoke(
         app, ["plan", str(STEPS / "step2.toml"), "--mode", "optimal", "--max-depth", "3", "-q"]
@@ -198,6 +214,7 @@ def test_unsolvable_within_the_bound_has_its_exit_code() -> None:
     assert "--max-depth" in result.output
 
 
+@pytest.mark.aries
 def test_timeout_without_a_plan_has_its_exit_code() -> None:
     result = runner.invoke(
         app,

@@ -162,10 +162,12 @@ def edges(pairs: list[tuple[str, str]], mission: Mission) -> tuple[object, ...]:
     return tuple(mission.edge(p) for p in pairs)
 
 
+@pytest.mark.aries
 def test_advance_at_the_start_is_the_mission(step1_plan: Path, tmp_path: Path) -> None:
     assert advanced(step1_plan, "0", tmp_path / "m0.toml") == load_mission(STEPS / "step1.toml")
 
 
+@pytest.mark.aries
 def test_a_robot_in_the_middle_of_an_exploration_stays_at_its_origin(
     step1_plan: Path, tmp_path: Path
 ) -> None:
@@ -179,6 +181,7 @@ def test_a_robot_in_the_middle_of_an_exploration_stays_at_its_origin(
     assert m.explored_air == m.explored_ground == ()
 
 
+@pytest.mark.aries
 def test_advance_to_minute_4_then_the_trap_gives_step2(step1_plan: Path, tmp_path: Path) -> None:
     m = advanced(step1_plan, "4", tmp_path / "m4.toml")
     assert m.name == "cohoma-step1"  # the same mission, later; replan names the next one
@@ -189,6 +192,7 @@ def test_advance_to_minute_4_then_the_trap_gives_step2(step1_plan: Path, tmp_pat
     assert load_mission(tmp_path / "step2.toml") == load_mission(STEPS / "step2.toml")
 
 
+@pytest.mark.aries
 def test_advance_later_and_past_the_end(step1_plan: Path, tmp_path: Path) -> None:
     m = advanced(step1_plan, "16", tmp_path / "m16.toml")
     assert m.vehicle("H").at == "L5"  # walked L1–L5 from 04:00 to 16:00
@@ -204,6 +208,7 @@ def test_advance_later_and_past_the_end(step1_plan: Path, tmp_path: Path) -> Non
     assert set(both) <= set(end.explored_air) and set(both) <= set(end.explored_ground)
 
 
+@pytest.mark.aries
 def test_advance_reads_the_operator_steps_without_the_raw_plan(
     step1_plan: Path, tmp_path: Path
 ) -> None:
@@ -253,6 +258,7 @@ def test_advance_api_and_its_rules() -> None:
 # ---------------------------------------------------------------- replan --plan
 
 
+@pytest.mark.aries
 def test_replan_then_plan(tmp_path: Path) -> None:
     out = tmp_path / "step2.toml"
     result = invoke(
@@ -476,6 +482,7 @@ def test_bad_plan_files(text: str, expected: str, tmp_path: Path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.aries
 def test_bad_times_and_a_plan_of_another_mission(step1_plan: Path, tmp_path: Path) -> None:
     out = tmp_path / "out.toml"
     result = invoke("advance", STEPS / "step1.toml", step1_plan, "--until", "-1", "-o", out)

@@ -19,7 +19,7 @@ from typing import Any
 import pytest
 from typer.testing import CliRunner
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, missing
 from toolchain import pipeline, present
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError, render_all
@@ -78,6 +78,7 @@ def _route_edges(doc: dict[str, Any], mission: Mission) -> set[frozenset[str]]:
 # ------------------------------------------------------------------------ the SVG
 
 
+@pytest.mark.aries
 def test_step1_with_its_plan_draws_map_timelines_and_route(step1_plan: Path) -> None:
     mission = load_mission(STEPS[1])
     doc = json.loads(step1_plan.read_text(encoding="utf-8"))
@@ -245,6 +246,7 @@ def test_text_is_escaped(tmp_path: Path) -> None:
     assert "&lt;script&gt;" in page
 
 
+@pytest.mark.aries
 def test_html_is_self_contained(step1_plan: Path) -> None:
     mission = load_mission(STEPS[1])
     page = report_html(mission, read_plan(step1_plan, mission))
@@ -366,6 +368,7 @@ def test_bad_plans_are_positioned_errors(
     assert not (tmp_path / "r.html").exists()
 
 
+@pytest.mark.aries
 def test_a_plan_for_another_mission_is_refused_briefly(step1_plan: Path, tmp_path: Path) -> None:
     flood = ROOT / "problems" / "flood" / "flood.toml"
     with pytest.raises(HanmlError) as caught:
@@ -388,6 +391,7 @@ def test_json_positions_give_every_value() -> None:
     }
 
 
+@pytest.mark.aries
 def test_cli_show(step1_plan: Path, tmp_path: Path) -> None:
     out = tmp_path / "r.html"
     result = runner.invoke(app, ["show", str(STEPS[1]), str(step1_plan), "-o", str(out)])
@@ -423,9 +427,7 @@ def _chromium() -> str:
     if found is None and os.access("/usr/bin/chromium", os.X_OK):
         found = "/usr/bin/chromium"
     if found is None:
-        if os.environ.get("CI") == "true":
-            pytest.fail("no chromium on CI: .ci/run installs Debian's package 'chromium'")
-        pytest.skip("no chromium here: install Debian's package 'chromium' to run this test")
+        missing("no chromium here: install Debian's package 'chromium' (.ci/run does)")
     return found
 
 
@@ -491,6 +493,7 @@ def _png_pixels(data: bytes) -> tuple[int, int, list[bytes]]:
     return width, height, rows
 
 
+@pytest.mark.aries
 def test_report_in_headless_chromium(step1_plan: Path, tmp_path: Path) -> None:
     browser = _chromium()
     mission = load_mission(STEPS[1])

@@ -67,6 +67,7 @@ def assert_reaches(plan: Plan, start: str, goal: str) -> None:
 # ------------------------------------------------------------------------- plans
 
 
+@pytest.mark.aries
 def test_a_flat_temporal_problem(tmp_path: Path) -> None:
     log = tmp_path / "aries.log"
     result = solve(load("flat"), mode="first", timeout=10, log_path=log)
@@ -80,6 +81,7 @@ def test_a_flat_temporal_problem(tmp_path: Path) -> None:
     assert result.elapsed < 10
 
 
+@pytest.mark.aries
 def test_first_plan_of_a_recursive_hierarchy() -> None:
     result = solve(load("goto"), mode="first", timeout=10)
     assert result.plan is not None and not result.proven_optimal
@@ -96,6 +98,7 @@ def test_first_plan_of_a_recursive_hierarchy() -> None:
     assert any(n.method == "goto_noop" for n in root.walk())
 
 
+@pytest.mark.aries
 def test_optimal_within_a_depth_bound() -> None:
     result = solve(load("goto"), mode="optimal", timeout=20, max_depth=6)
     assert result.status == "optimal" and result.proven_optimal
@@ -107,6 +110,7 @@ def test_optimal_within_a_depth_bound() -> None:
     assert result.message == "optimal within depth 6 (makespan 30.2)"
 
 
+@pytest.mark.aries
 def test_anytime_reports_improving_plans() -> None:
     seen: list[tuple[Fraction, float]] = []
     result = solve(
@@ -120,6 +124,7 @@ def test_anytime_reports_improving_plans() -> None:
     assert_reaches(result.plan, "L1", "L4")
 
 
+@pytest.mark.aries
 def test_the_transition_lock_keeps_readers_out_of_a_flight() -> None:
     result = solve(load("transition"), mode="first", timeout=10)
     assert result.plan is not None
@@ -128,6 +133,7 @@ def test_the_transition_lock_keeps_readers_out_of_a_flight() -> None:
     assert scan.end < fly.start  # loc(u) is undefined while u flies
 
 
+@pytest.mark.aries
 def test_a_method_condition_over_all_holds_during_the_method() -> None:
     result = solve(load("method_all"), mode="first", timeout=10)
     assert result.plan is not None
@@ -135,6 +141,7 @@ def test_a_method_condition_over_all_holds_during_the_method() -> None:
     assert fly.start >= 20  # 'safe' is false in [5, 20[
 
 
+@pytest.mark.aries
 def test_delays_timepoints_method_effects_variants_and_deadlines() -> None:
     result = solve(load("encodings"), mode="first", timeout=10)
     assert result.plan is not None
@@ -153,6 +160,7 @@ def test_delays_timepoints_method_effects_variants_and_deadlines() -> None:
 # ------------------------------------------------------------------------ statuses
 
 
+@pytest.mark.aries
 def test_unsolvable_within_the_depth_bound() -> None:
     result = solve(load("unreachable"), mode="first", timeout=10, max_depth=5)
     assert result.status == "unsolvable" and result.plan is None
@@ -163,11 +171,13 @@ def test_unsolvable_within_the_depth_bound() -> None:
     assert info.value.exit_code == EXIT_UNSOLVABLE
 
 
+@pytest.mark.aries
 def test_unsolvable_non_recursive_hierarchy() -> None:
     result = solve(load("impossible"), mode="optimal", timeout=10)
     assert result.status == "unsolvable" and result.exit_code == EXIT_UNSOLVABLE
 
 
+@pytest.mark.aries
 def test_timeout_without_a_plan() -> None:
     result = solve(load("unreachable"), mode="first", timeout=1)
     assert result.status == "timeout" and result.plan is None
@@ -234,6 +244,7 @@ def test_a_crash_while_solving_quotes_the_panic(tmp_path: Path) -> None:
     assert info.value.diagnostics[0].hint is not None and "log" in info.value.diagnostics[0].hint
 
 
+@pytest.mark.aries
 def test_a_real_aries_panic_is_reported() -> None:
     # up-aries 0.5 panics on a numeric condition over an interval
     with pytest.raises(HanmlError) as info:
@@ -267,6 +278,7 @@ def test_the_executable_can_come_from_the_environment(
     assert "from the env" in info.value.diagnostics[0].message
 
 
+@pytest.mark.aries
 def test_an_unsupported_construct_is_an_engine_error() -> None:
     text = (SOLVE / "flat.anml").read_text() + "\nfluent float level := 0.5;\n[end] level > 0.25;\n"
     conversion = convert(parse_text(text, "real.anml"))
@@ -276,6 +288,7 @@ def test_an_unsupported_construct_is_an_engine_error() -> None:
     assert "Real" in info.value.diagnostics[0].message
 
 
+@pytest.mark.aries
 def test_result_type() -> None:
     result = solve(load("flat"), mode="first", timeout=10)
     assert isinstance(result, SolveResult)

@@ -8,14 +8,13 @@
 * cross-checks with unified-planning's and Aries's own validators, and a property test
   that mutates a real plan.
 
-Set HANML_SLOW_TESTS=1 to also run Aries's own validator (aries-val) on steps 2 and 3 (slow).
+Aries's own validator (aries-val) on steps 2 and 3 is marked ``slow`` (``make test-slow``).
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import os
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -24,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -42,7 +41,6 @@ from toolchain.validate import EXIT_INVALID_PLAN, Violation, check_plan, validat
 HERE = FIXTURES / "validate"
 STEPS = ROOT / "problems" / "cohoma"
 runner = CliRunner()
-SLOW = os.environ.get("HANML_SLOW_TESTS") == "1"
 
 
 def act(ident: str, call: str, start: str | int, duration: str | int) -> TimedAction:
@@ -455,6 +453,7 @@ def hanml_validate(tmp_path: Path, mission: Path, document: dict[str, Any]) -> A
     return runner.invoke(app, ["validate", str(mission), str(path)])
 
 
+@pytest.mark.aries
 def test_hanml_plan_validates_every_plan(step1: pipeline.PlanJob, tmp_path: Path) -> None:
     assert step1.validation is not None and step1.validation.valid
     assert step1.validation.hierarchy_checked and step1.violations == ()
@@ -466,6 +465,7 @@ def test_hanml_plan_validates_every_plan(step1: pipeline.PlanJob, tmp_path: Path
     assert result.output.startswith(f"valid: {count} actions, makespan 28:")
 
 
+@pytest.mark.aries
 def test_the_cli_prints_the_verdict_last() -> None:
     args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "-q"]
     result = runner.invoke(app, args)
@@ -473,6 +473,7 @@ def test_the_cli_prints_the_verdict_last() -> None:
     assert result.output.endswith("\nvalidated: the plan is valid\n")
 
 
+@pytest.mark.aries
 def test_an_invalid_planner_plan_is_a_loud_error(monkeypatch: pytest.MonkeyPatch) -> None:
     """Fault injection: the real Aries solves, then the plan loses the exploration the humans
     need before it reaches the validator (a planner or encoding bug)."""
@@ -498,6 +499,7 @@ def test_an_invalid_planner_plan_is_a_loud_error(monkeypatch: pytest.MonkeyPatch
     assert raw.exit_code == 8 and raw.output.startswith("actions:\n")
 
 
+@pytest.mark.aries
 def test_edit_a_ugv_given_an_air_exploration(
     step1_document: dict[str, Any], tmp_path: Path
 ) -> None:
@@ -514,6 +516,7 @@ def test_edit_a_ugv_given_an_air_exploration(
     assert "but it is false in the problem" in result.output
 
 
+@pytest.mark.aries
 def test_edit_a_walk_moved_before_its_exploration(
     step1_document: dict[str, Any], tmp_path: Path
 ) -> None:
@@ -537,6 +540,7 @@ def test_edit_a_walk_moved_before_its_exploration(
     assert "but it only holds after" in result.output
 
 
+@pytest.mark.aries
 def test_edit_an_exploration_deleted(step1_document: dict[str, Any], tmp_path: Path) -> None:
     actions = step1_document["plan"]["actions"]
     walk = min((a for a in actions if a["name"] == "walk"), key=lambda a: a["start"])
@@ -560,6 +564,7 @@ def test_edit_an_exploration_deleted(step1_document: dict[str, Any], tmp_path: P
     assert "the decomposition has no" in result.output  # its explore_once lost its action
 
 
+@pytest.mark.aries
 def test_edit_only_the_operator_view_is_rejected(
     step1_document: dict[str, Any], tmp_path: Path
 ) -> None:
@@ -576,6 +581,7 @@ def two_uavs() -> pipeline.PlanJob:
     return pipeline.plan([HERE / "step1_two_uavs.toml"], mode="optimal", max_depth=6)
 
 
+@pytest.mark.aries
 def test_edit_explorations_given_to_the_other_uav(
     two_uavs: pipeline.PlanJob, tmp_path: Path
 ) -> None:
@@ -650,6 +656,7 @@ def step1_conversion(step1: pipeline.PlanJob) -> Conversion:
     return convert(step1.model)
 
 
+@pytest.mark.aries
 def test_step1_agrees_with_up(step1: pipeline.PlanJob, step1_conversion: Conversion) -> None:
     assert step1.result.up_plan is not None  # the UP plan behind the plan is kept
     rebuilt = up_plan(step1_conversion, step1.plan)
@@ -688,6 +695,7 @@ def cross_check(mission: Path, depth: int, *, aries_val: bool) -> None:
     )
 
 
+@pytest.mark.aries
 def test_step2_agrees_with_up() -> None:
     cross_check(STEPS / "step2.toml", 7, aries_val=False)
 
@@ -701,6 +709,7 @@ IPC_CROSS_CHECK = (
 )
 
 
+@pytest.mark.aries
 @pytest.mark.parametrize("domain", IPC_CROSS_CHECK)
 def test_ipc_plans_agree_with_aries_val(domain: str) -> None:
     """On IPC 2020 instances, our validator and aries-val agree that Aries's action plans
@@ -718,7 +727,8 @@ def test_ipc_plans_agree_with_aries_val(domain: str) -> None:
     assert up_verdict(conversion, actions, "aries-val") == ("VALID", [])
 
 
-@pytest.mark.skipif(not SLOW, reason="set HANML_SLOW_TESTS=1 (aries-val: ~14 s per call)")
+@pytest.mark.slow  # aries-val: ~14 s per call
+@pytest.mark.aries
 @pytest.mark.parametrize("step", ["step2", "step3"])
 def test_steps_agree_with_up_and_aries_val_on_the_actions(step: str) -> None:
     cross_check(STEPS / f"{step}.toml", 7, aries_val=True)
@@ -746,6 +756,7 @@ method m_wrap() refines wrap() { s1 : nothing(); };
     ],
     ids=["start-condition-then-transition", "only-instantaneous-subtasks"],
 )
+@pytest.mark.aries
 def test_aries_val_rejects_valid_hierarchical_plans(top: str) -> None:
     """The two causes behind aries-val's "constraints between the tasks are not verified" on
     every CoHoMa plan (docs/validate.md), each in a minimal problem that Aries solves: the
@@ -806,7 +817,8 @@ def mutations(draw: st.DrawFn) -> tuple[str, int, Any]:
     return kind, index, draw(choice)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@pytest.mark.aries
+@settings(max_examples=25)
 @given(edit=mutations())
 def test_mutated_plans_are_rejected_unless_still_valid(
     step1: pipeline.PlanJob, step1_conversion: Conversion, edit: tuple[str, int, Any]

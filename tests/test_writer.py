@@ -6,17 +6,18 @@ the project's own ANML files and generated models; exact output for the layout.
 
 from __future__ import annotations
 
-import os
 import tempfile
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 
-from tests.strategies import models, models_with_keyword_names
+from tests.conftest import ROOT, corpora_dir, corpus
+from tests.strategies import GRAMMAR_WORDS, models, models_with_keyword_names, names_in
 from toolchain.anml.parser import parse_files, parse_text
 from toolchain.anml.writer import write, write_domain, write_expr, write_interval, write_problem
+from toolchain.chronicles.check import check
 from toolchain.chronicles.model import (
     END,
     START,
@@ -47,11 +48,6 @@ from toolchain.chronicles.model import (
     TypeDecl,
     Wildcard,
 )
-from toolchain.diagnostics import HanmlError
-
-ROOT = Path(__file__).resolve().parents[1]
-CORPORA = Path(os.environ.get("HANML_CORPORA", ROOT / ".." / "shared" / "corpora"))
-UP_ANML = CORPORA / "up-anml"
 
 
 def _layout_ok(text: str) -> None:
@@ -76,33 +72,41 @@ def assert_round_trip(model: Model) -> str:
     return text
 
 
+ERROR_FIXTURES = {
+    "tests/fixtures/errors/hierarchy.anml",
+    "tests/fixtures/errors/three_errors.anml",
+}
+"""The project's ANML files with mistakes on purpose. Their mistakes are the checker's: they
+parse and round-trip like every other file, and the checker must still find mistakes in
+them. No project file may fail to parse: a parse error fails the test."""
+
+
 def assert_file_round_trips(path: Path) -> None:
-    try:
-        model = parse_text(path.read_text(encoding="utf-8"), str(path))
-    except HanmlError:
-        pytest.skip(f"{path} does not parse (an error fixture?)")
+    """``path`` parses (a parse error fails the test) and round-trips."""
+    model = parse_text(path.read_text(encoding="utf-8"), str(path))
     assert_round_trip(model)
+    if str(path.relative_to(ROOT)) in ERROR_FIXTURES:
+        assert check(model), f"{path} is listed as an error fixture but checks clean"
 
 
 # ------------------------------------------------------------------- the corpus
 
 
 def _up_files() -> list[Path]:
-    return sorted(UP_ANML.glob("*.anml")) if UP_ANML.is_dir() else []
+    folder = corpora_dir() / "up-anml"
+    return sorted(folder.glob("*.anml")) if folder.is_dir() else []
 
 
-@pytest.mark.parametrize("path", _up_files() or [None], ids=lambda p: p.name if p else "none")
+@pytest.mark.parametrize("path", _up_files() or [None], ids=lambda p: p.name if p else "missing")
 def test_up_corpus_round_trips(path: Path | None) -> None:
-    if path is None:
-        pytest.skip(f"UP ANML corpus not found at {UP_ANML} (set HANML_CORPORA)")
+    folder = corpus("up-anml")  # skips here, fails on CI, when it is missing
+    assert path is not None and path.parent == folder
     model = parse_text(path.read_text(encoding="utf-8"), str(path))
     assert_round_trip(model)
 
 
 def test_up_corpus_is_all_there() -> None:
-    if not UP_ANML.is_dir():
-        pytest.skip(f"UP ANML corpus not found at {UP_ANML} (set HANML_CORPORA)")
-    assert len(_up_files()) == 16
+    assert len(sorted(corpus("up-anml").glob("*.anml"))) == 16
 
 
 def _project_files() -> list[Path]:
@@ -112,27 +116,27 @@ def _project_files() -> list[Path]:
     return sorted(found)
 
 
-@pytest.mark.parametrize(
-    "path",
-    _project_files() or [None],
-    ids=lambda p: str(p.relative_to(ROOT)) if p else "none",
-)
-def test_project_files_round_trip(path: Path | None) -> None:
-    if path is None:
-        pytest.skip("no .anml files under tests/fixtures, domains or problems yet")
+@pytest.mark.parametrize("path", _project_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_project_files_round_trip(path: Path) -> None:
     assert_file_round_trips(path)
+
+
+def test_the_project_files_are_found_and_the_error_fixtures_exist() -> None:
+    found = {str(p.relative_to(ROOT)) for p in _project_files()}
+    assert found >= ERROR_FIXTURES
+    assert {"domains/cohoma/natural.anml", "domains/cohoma/optimized.anml"} <= found
 
 
 # --------------------------------------------------------------------- property
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200)
 @given(models())
 def test_generated_models_round_trip(model: Model) -> None:
     assert_round_trip(model)
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100)
 @given(models(split=True))
 def test_domain_and_problem_files_read_together(model: Model) -> None:
     domain, problem = write_domain(model.domain), write_problem(model.problem)
@@ -145,13 +149,15 @@ def test_domain_and_problem_files_read_together(model: Model) -> None:
         assert parse_files(paths) == model
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100)
 @given(models_with_keyword_names())
 def test_keywords_as_names_round_trip_or_are_refused(model: Model) -> None:
     """Names that are keywords elsewhere: written so they read back, or refused."""
     try:
         write(model)
-    except ValueError:
+    except ValueError as refusal:  # a refusal names the keyword it cannot write as a name
+        keywords = names_in(model) & set(GRAMMAR_WORDS)
+        assert any(repr(word) in str(refusal) for word in keywords), (keywords, refusal)
         return
     assert_round_trip(model)
 
