@@ -48,6 +48,7 @@ from toolchain.chronicles.model import (
     TypeDecl,
     Wildcard,
 )
+from toolchain.diagnostics import NotExpressible
 
 
 def _layout_ok(text: str) -> None:
@@ -155,7 +156,7 @@ def test_keywords_as_names_round_trip_or_are_refused(model: Model) -> None:
     """Names that are keywords elsewhere: written so they read back, or refused."""
     try:
         write(model)
-    except ValueError as refusal:  # a refusal names the keyword it cannot write as a name
+    except NotExpressible as refusal:  # a refusal (no other error) names the keyword
         keywords = names_in(model) & set(GRAMMAR_WORDS)
         assert any(repr(word) in str(refusal) for word in keywords), (keywords, refusal)
         return
