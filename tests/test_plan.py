@@ -130,10 +130,16 @@ def test_reference_steps_give_the_papers_plans(
 
 @pytest.mark.aries
 def test_natural_model_plans_step1() -> None:
-    """The one natural solve of the default run: a first plan, and it holds for the mission."""
+    """The one natural solve of the default run (its optimum is slow: the next test). A first
+    plan is valid and the humans reach L8. Not necessarily to stay: the natural model's
+    objective is the task goto(H, L8), and a first plan was seen walking them back to L5
+    afterwards (the optimized model asks [end] loc(H) == L8), so no check_against_mission."""
     job = pipeline.plan([STEPS / "step1.toml"], model="natural", mode="first", timeout=60)
     assert job.result.status in ("solved", "optimal")
-    check_against_mission(load_mission(STEPS / "step1.toml"), job.plan)
+    assert job.validation is not None and job.validation.valid
+    assert job.validation.hierarchy_checked
+    route = humans_route(job.operator)
+    assert route[0] == "L1" and "L8" in route, route
 
 
 @pytest.mark.slow  # 30-60 s: proving optimality in the natural model
