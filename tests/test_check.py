@@ -20,11 +20,10 @@ from toolchain.chronicles.model import (
     Quant,
     RealType,
     Ref,
-    Span,
     TypeDecl,
 )
 from toolchain.chronicles.scope import TIME, SymbolTable, type_of
-from toolchain.diagnostics import HanmlError, render_all
+from toolchain.diagnostics import HanmlError, Span, render_all
 
 FILE = "domains/x.anml"
 

@@ -1,4 +1,4 @@
-"""Diagnostics: positioned errors and warnings, rendered ruff-style with the line and a caret."""
+"""Diagnostics: source spans, positioned errors and warnings, rendered ruff-style with a caret."""
 
 from __future__ import annotations
 
@@ -7,9 +7,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from toolchain.chronicles.model import Span
-
 Severity = Literal["error", "warning"]
+
+
+@dataclass(frozen=True, order=True)
+class Span:
+    """A region of a source file: 1-based line and column, end exclusive."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+    def narrow(self, length: int) -> Span:
+        """The first ``length`` characters of this span (for a caret under a name)."""
+        return Span(self.file, self.line, self.column, self.line, self.column + max(length, 1))
 
 
 @dataclass(frozen=True)

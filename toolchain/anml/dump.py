@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from toolchain.anml.writer import write_expr
 from toolchain.chronicles.model import (
     Chronicle,
     Condition,
@@ -15,6 +14,7 @@ from toolchain.chronicles.model import (
     Problem,
     Ref,
 )
+from toolchain.chronicles.printer import print_expr
 
 _EFFECT_ARROW = {":=": "<-", ":+=": "+=", ":-=": "-="}
 _WIDTH = len("constraints: ")
@@ -23,7 +23,7 @@ _WIDTH = len("constraints: ")
 def _interval(interval: Interval) -> str:
     left = "]" if interval.left_open else "["
     right = "[" if interval.right_open else "]"
-    return f"{left}{write_expr(interval.start)}, {write_expr(interval.end)}{right}"
+    return f"{left}{print_expr(interval.start)}, {print_expr(interval.end)}{right}"
 
 
 def _params(params: Iterable[Param]) -> str:
@@ -31,17 +31,17 @@ def _params(params: Iterable[Param]) -> str:
 
 
 def _call(name: str, args: Iterable[object]) -> str:
-    return f"{name}({', '.join(write_expr(a) for a in args)})"  # type: ignore[arg-type]
+    return f"{name}({', '.join(print_expr(a) for a in args)})"  # type: ignore[arg-type]
 
 
 def _condition(c: Condition) -> str:
-    return f"{_interval(c.interval)} {write_expr(c.expr)}"
+    return f"{_interval(c.interval)} {print_expr(c.expr)}"
 
 
 def _effect(e: Effect) -> str:
     text = (
-        f"{_interval(e.interval)} {write_expr(e.target)} "
-        f"{_EFFECT_ARROW[e.op]} {write_expr(e.value)}"
+        f"{_interval(e.interval)} {print_expr(e.target)} "
+        f"{_EFFECT_ARROW[e.op]} {print_expr(e.value)}"
     )
     if e.forall:
         text = f"forall ({_params(e.forall)}) {text}"
@@ -69,13 +69,13 @@ def dump_chronicle(chronicle: Chronicle, problem: Problem | None = None) -> str:
     timepoints = ["start", "end", *(t.name for t in chronicle.timepoints)]
     variables.append("timepoints " + ", ".join(timepoints))
     task = chronicle.achieved_task
-    constraints = [write_expr(c.expr) for c in chronicle.constraints]
+    constraints = [print_expr(c.expr) for c in chronicle.constraints]
     effects = [_effect(e) for e in chronicle.effects]
     if chronicle.kind == "initial":
         constraints.insert(0, "start == 0")
         if problem is not None:
             effects = [
-                f"[start, start] {write_expr(v.target)} <- {write_expr(v.value)}"
+                f"[start, start] {print_expr(v.target)} <- {print_expr(v.value)}"
                 for v in problem.values
             ] + effects
     lines = [title]

@@ -26,6 +26,8 @@ Canonical layout
   consecutive effects with the same interval and ``forall`` variables share one
   ``forall`` block; a quantifier that is a whole condition or constraint is laid out one
   item per line, one nested inside an expression stays on one line;
+* expressions, intervals and types are printed by :mod:`toolchain.chronicles.printer`
+  (this module only adds its refusals of names and numbers ANML cannot read back);
 * minimal parentheses: binary operators are left-associative except ``implies`` (right)
   and the comparisons (non-associative); ``-`` directly before a number is part of the
   number, so ``Op("neg", (Lit(1),))`` writes ``-(1)`` and ``Lit(-1)`` writes ``-1``;
@@ -55,11 +57,7 @@ from dataclasses import replace
 from fractions import Fraction
 
 from toolchain.chronicles.model import (
-    COMPARISON_OPS,
-    END,
-    START,
     Assignment,
-    BoolType,
     Chronicle,
     Condition,
     Constraint,
@@ -67,8 +65,6 @@ from toolchain.chronicles.model import (
     Effect,
     Expr,
     Interval,
-    IntType,
-    Lit,
     Model,
     ObjectDecl,
     ObjectType,
@@ -76,15 +72,14 @@ from toolchain.chronicles.model import (
     Param,
     Problem,
     Quant,
-    RealType,
     Ref,
     StateVar,
     Subtask,
     TaskDecl,
     TypeDecl,
     ValueType,
-    Wildcard,
 )
+from toolchain.chronicles.printer import Printer, decimal, leading_word
 from toolchain.diagnostics import NotExpressible
 
 __all__ = [
@@ -99,28 +94,6 @@ __all__ = [
 ]
 
 INDENT = "    "
-
-# ------------------------------------------------------------------ precedence
-
-# Binding strength, low to high (the grammar's rule chain).
-_IMPLIES, _OR, _XOR, _AND, _NOT, _CMP, _SUM, _PROD, _UNARY, _ATOM = range(1, 11)
-
-# op -> (its level, least level of the left operand, least level of the right operand)
-_BINARY: dict[str, tuple[int, int, int]] = {
-    "implies": (_IMPLIES, _OR, _IMPLIES),
-    "or": (_OR, _OR, _XOR),
-    "xor": (_XOR, _XOR, _AND),
-    "and": (_AND, _AND, _NOT),
-    **{op: (_CMP, _SUM, _SUM) for op in COMPARISON_OPS},
-    "+": (_SUM, _SUM, _PROD),
-    "-": (_SUM, _SUM, _PROD),
-    "*": (_PROD, _PROD, _UNARY),
-    "/": (_PROD, _PROD, _UNARY),
-}
-
-# After these operators the lexer cannot take `not` as a keyword, so a reference may
-# be called `not` there (`x == not`); everywhere else it is the operator.
-_NAME_NOT_AFTER = frozenset({*COMPARISON_OPS, "+", "-", "*", "/", "neg"})
 
 # -------------------------------------------------------------------- keywords
 
@@ -138,13 +111,7 @@ _BINDER_KEYWORDS = frozenset({"and", "or", "xor", "implies"})
 # The type keywords: an object type cannot be called one of these.
 _TYPE_KEYWORDS = frozenset({"boolean", "integer", "float", "rational"})
 
-_LEADING_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-
-
-def _leading_word(text: str) -> str | None:
-    match = _LEADING_WORD.match(text)
-    return match.group(0) if match else None
 
 
 def _check_name(name: str, what: str) -> str:
@@ -153,74 +120,52 @@ def _check_name(name: str, what: str) -> str:
     return name
 
 
-def _binder(name: str, what: str, vtype: ValueType | str) -> str:
-    """A name declared right after its type (``Location l``, ``fluent boolean x``)."""
-    _check_name(name, what)
-    if name in _BINDER_KEYWORDS and (isinstance(vtype, str | ObjectType)):
-        raise NotExpressible(
-            "ANML",
-            f"{what} {name!r} cannot be written in ANML after an object type: "
-            "it is a keyword there",
-        )
-    return name
+class _Anml(Printer):
+    """The shared printer, refusing what would not read back the same (NotExpressible)."""
 
+    def name(self, name: str, after_op: bool = False) -> str:
+        _check_name(name, "name")
+        if name in _EXPR_KEYWORDS or (name == "not" and not after_op):
+            raise NotExpressible(
+                "ANML", f"a reference to {name!r} cannot be written in ANML: it is a keyword"
+            )
+        return name
 
-# --------------------------------------------------------------------- numbers
+    def binder(self, name: str, what: str, vtype: ValueType | str) -> str:
+        """A name declared right after its type (``Location l``, ``fluent boolean x``)."""
+        _check_name(name, what)
+        if name in _BINDER_KEYWORDS and (isinstance(vtype, str | ObjectType)):
+            raise NotExpressible(
+                "ANML",
+                f"{what} {name!r} cannot be written in ANML after an object type: "
+                "it is a keyword there",
+            )
+        return name
 
+    def object_type(self, name: str) -> str:
+        _check_name(name, "type")
+        if name in _TYPE_KEYWORDS:
+            raise NotExpressible("ANML", f"an object type cannot be called {name!r}")
+        return name
 
-def _decimal(value: Fraction) -> str | None:
-    """``value`` as a finite decimal with at least one fractional digit, if it has one."""
-    den = value.denominator
-    twos = fives = 0
-    while den % 2 == 0:
-        den //= 2
-        twos += 1
-    while den % 5 == 0:
-        den //= 5
-        fives += 1
-    if den != 1:
-        return None
-    digits = max(twos, fives)
-    scaled = abs(value.numerator) * 10**digits // value.denominator
-    whole, frac = divmod(scaled, 10**digits)
-    sign = "-" if value < 0 else ""
-    return f"{sign}{whole}.{str(frac).zfill(digits) if digits else '0'}"
-
-
-def _bound(value: int | Fraction | None, *, real: bool) -> str:
-    if value is None:
-        return "infinity"
-    if not real:
-        return str(int(value))
-    text = _decimal(Fraction(value))
-    if text is None:
+    def bound(self, value: int | Fraction | None, *, real: bool) -> str:
+        if value is None or not real or decimal(Fraction(value)) is not None:
+            return super().bound(value, real=real)
         raise NotExpressible(
             "ANML", f"the bound {value} has no finite decimal form and cannot be written"
         )
-    return text
 
 
-# ----------------------------------------------------------------------- types
+_ANML = _Anml()
+_binder = _ANML.binder
+_ref = _ANML.ref
+_params = _ANML.params
+_first_bound = _ANML.first_bound
 
 
 def write_type(vtype: ValueType) -> str:
     """``boolean``, ``integer[0, 10]``, ``float``, ``Location``..."""
-    if isinstance(vtype, BoolType):
-        return "boolean"
-    if isinstance(vtype, IntType | RealType):
-        real = isinstance(vtype, RealType)
-        keyword = "float" if real else "integer"
-        if vtype.lower is None and vtype.upper is None:
-            return keyword
-        lower = "-infinity" if vtype.lower is None else _bound(vtype.lower, real=real)
-        upper = _bound(vtype.upper, real=real)
-        return f"{keyword}[{lower}, {upper}]"
-    if isinstance(vtype, ObjectType):
-        _check_name(vtype.name, "type")
-        if vtype.name in _TYPE_KEYWORDS:
-            raise NotExpressible("ANML", f"an object type cannot be called {vtype.name!r}")
-        return vtype.name
-    raise TypeError(f"not a type: {vtype!r}")
+    return _ANML.type(vtype)
 
 
 def _type_text(vtype: ValueType | str) -> str:
@@ -230,134 +175,22 @@ def _type_text(vtype: ValueType | str) -> str:
 _Typed = Param | ObjectDecl
 
 
-def _param(param: Param, what: str = "parameter") -> str:
-    return f"{write_type(param.type)} {_binder(param.name, what, param.type)}"
-
-
-def _params(params: Iterable[Param], what: str = "parameter") -> str:
-    return "(" + ", ".join(_param(p, what) for p in params) + ")"
-
-
-# ----------------------------------------------------------------- expressions
-
-
-def _level(expr: Expr) -> int:
-    """How tightly the written form of ``expr`` binds."""
-    if isinstance(expr, Lit):
-        if expr.kind == "bool":
-            return _ATOM
-        if expr.kind == "real" and _decimal(Fraction(expr.value)) is None:
-            return _PROD  # written as a division
-        return _UNARY if expr.value < 0 else _ATOM
-    if isinstance(expr, Op):
-        if expr.op == "not":
-            return _NOT
-        if expr.op == "neg":
-            return _UNARY
-        return _BINARY[expr.op][0]
-    return _ATOM
-
-
-def _lit(lit: Lit) -> str:
-    if lit.kind == "bool":
-        return "true" if lit.value else "false"
-    if lit.kind == "int":
-        return str(lit.value)
-    value = Fraction(lit.value)
-    text = _decimal(value)
-    if text is not None:
-        return text
-    numerator = _decimal(Fraction(value.numerator))
-    denominator = _decimal(Fraction(value.denominator))
-    return f"{numerator} / {denominator}"
-
-
-def _ref(ref: Ref, after_op: bool = False) -> str:
-    name = _check_name(ref.name, "name")
-    if name in _EXPR_KEYWORDS or (name == "not" and not after_op):
-        raise NotExpressible(
-            "ANML", f"a reference to {name!r} cannot be written in ANML: it is a keyword"
-        )
-    if not ref.args:
-        return name
-    return f"{name}({', '.join(_operand(a, _IMPLIES) for a in ref.args)})"
-
-
-def _operand(expr: Expr, least: int, after_op: bool = False) -> str:
-    """``expr`` where the grammar takes a ``least``-level expression: parenthesised if looser.
-
-    ``after_op``: the token before is an arithmetic or comparison operator.
-    """
-    if _level(expr) < least:
-        return f"({_expr(expr, False)})"
-    return _expr(expr, after_op)
-
-
-def _expr(expr: Expr, after_op: bool) -> str:
-    if isinstance(expr, Lit):
-        return _lit(expr)
-    if isinstance(expr, Ref):
-        return _ref(expr, after_op)
-    if isinstance(expr, Wildcard):
-        return "*"
-    if isinstance(expr, Quant):
-        items = "".join(f" {_operand(item, _IMPLIES)};" for item in expr.body)
-        params = _params(expr.params, "quantified variable")
-        return f"{expr.quantifier} {params} {{{items}{' ' if items else ''}}}"
-    if isinstance(expr, Op):
-        if expr.op == "not":
-            (operand,) = expr.args
-            return f"not {_operand(operand, _NOT)}"
-        if expr.op == "neg":
-            (operand,) = expr.args
-            folds = isinstance(operand, Lit) and operand.kind != "bool"
-            nested = isinstance(operand, Op) and operand.op == "neg"
-            if folds or nested or _level(operand) < _UNARY:
-                return f"-({_expr(operand, False)})"
-            return f"-{_expr(operand, True)}"
-        if expr.op not in _BINARY or len(expr.args) != 2:
-            raise ValueError(f"operator {expr.op!r} with {len(expr.args)} operands")
-        _, left_least, right_least = _BINARY[expr.op]
-        left, right = expr.args
-        right_after = expr.op in _NAME_NOT_AFTER
-        return (
-            f"{_operand(left, left_least, after_op)} {expr.op} "
-            f"{_operand(right, right_least, right_after)}"
-        )
-    raise TypeError(f"not an expression: {expr!r}")
-
-
 def write_expr(expr: Expr) -> str:
     """One expression on one line, with the fewest parentheses that read back the same."""
-    return _operand(expr, _IMPLIES)
+    return _ANML.expr(expr)
 
 
 def _statement_expr(expr: Expr, keywords: frozenset[str]) -> str:
     """An expression that starts a statement: parenthesised if its first word is a keyword."""
     text = write_expr(expr)
-    if _leading_word(text) in keywords:
+    if leading_word(text) in keywords:
         return f"({text})"
     return text
 
 
-def _first_bound(expr: Expr) -> str:
-    """The first expression inside an interval: ``all`` there would be the keyword."""
-    text = write_expr(expr)
-    return f"({text})" if _leading_word(text) == "all" else text
-
-
 def write_interval(interval: Interval) -> str:
     """``[all]``, ``(all)``, ``[e]``, ``[a, b]``, ``(a, b]``, ``[a, b)``, ``(a, b)``."""
-    if interval.start == START and interval.end == END:
-        if not interval.left_open and not interval.right_open:
-            return "[all]"
-        if interval.left_open and interval.right_open:
-            return "(all)"
-    if interval.is_point:
-        return f"[{_first_bound(interval.start)}]"
-    left = "(" if interval.left_open else "["
-    right = ")" if interval.right_open else "]"
-    return f"{left}{_first_bound(interval.start)}, {write_expr(interval.end)}{right}"
+    return _ANML.interval(interval)
 
 
 # ------------------------------------------------------------------ statements
@@ -604,7 +437,7 @@ def _domain_blocks(domain: Domain) -> list[list[str]]:
 
 def _value(value: Assignment) -> str:
     text = f"{_ref(value.target)} := {write_expr(value.value)}"
-    if _leading_word(text) in _TOP_KEYWORDS:
+    if leading_word(text) in _TOP_KEYWORDS:
         return f"({text});"
     return text + ";"
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable, Sequence
-from fractions import Fraction
 
 from toolchain.chronicles.model import (
     ARITHMETIC_OPS,
@@ -34,7 +33,6 @@ from toolchain.chronicles.model import (
     Quant,
     RealType,
     Ref,
-    Span,
     StateVar,
     Subtask,
     TaskDecl,
@@ -42,6 +40,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
+from toolchain.chronicles.printer import show
 from toolchain.chronicles.scope import (
     BUILTIN_TIMEPOINTS,
     TIME,
@@ -51,7 +50,7 @@ from toolchain.chronicles.scope import (
     arith_type,
     type_of,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, Span
 
 __all__ = ["check", "ensure_valid", "show", "type_name"]
 
@@ -93,37 +92,6 @@ def _expected(vtype: ValueType) -> str:
         first == "U" and not name.isupper() and not name.lower().startswith(("uni", "use", "usu"))
     )
     return f"{'an' if vowel else 'a'} {name}"
-
-
-def show(expr: Expr, limit: int = 40) -> str:
-    """A compact rendering of an expression for messages."""
-    text = _show(expr)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _show(expr: Expr, nested: bool = False) -> str:
-    if isinstance(expr, Lit):
-        if isinstance(expr.value, bool):
-            return "true" if expr.value else "false"
-        if isinstance(expr.value, Fraction) and expr.value.denominator != 1:
-            return str(float(expr.value))
-        return str(expr.value) if expr.kind == "int" else f"{int(expr.value)}.0"
-    if isinstance(expr, Wildcard):
-        return "*"
-    if isinstance(expr, Ref):
-        if not expr.args:
-            return expr.name
-        return f"{expr.name}({', '.join(_show(a) for a in expr.args)})"
-    if isinstance(expr, Quant):
-        params = ", ".join(f"{p.type} {p.name}" for p in expr.params)
-        return f"{expr.quantifier} ({params}) {{...}}"
-    if expr.op == "not":
-        text = f"not {_show(expr.args[0], True)}"
-    elif expr.op == "neg":
-        text = f"-{_show(expr.args[0], True)}"
-    else:
-        text = f" {expr.op} ".join(_show(a, True) for a in expr.args)
-    return f"({text})" if nested else text
 
 
 def _describe(expr: Expr, vtype: ValueType) -> str:

@@ -21,23 +21,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
-
-@dataclass(frozen=True, order=True)
-class Span:
-    """A region of a source file: 1-based line and column, end exclusive."""
-
-    file: str
-    line: int
-    column: int
-    end_line: int
-    end_column: int
-
-    def __str__(self) -> str:
-        return f"{self.file}:{self.line}:{self.column}"
-
-    def narrow(self, length: int) -> Span:
-        """The first ``length`` characters of this span (for a caret under a name)."""
-        return Span(self.file, self.line, self.column, self.line, self.column + max(length, 1))
+from toolchain.diagnostics import Span
 
 
 def _span() -> Span | None:

@@ -43,7 +43,6 @@ from toolchain.chronicles.model import (
     Op,
     Param,
     Ref,
-    Span,
     StateVar,
     Subtask,
     ValueType,
@@ -62,7 +61,7 @@ from toolchain.convert.timing import (
     linear,
     timepoint,
 )
-from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.diagnostics import Diagnostic, HanmlError, Span
 
 AUX_MAX_DURATION = 1_000_000
 """Upper bound of the duration of a check action spanning a method interval (UP needs one)."""

@@ -30,7 +30,6 @@ from toolchain.chronicles.model import (
     Quant,
     RealType,
     Ref,
-    Span,
     ValueType,
     Wildcard,
 )
@@ -41,6 +40,7 @@ from toolchain.convert.timing import (
     TimePoint,
     comparison,
 )
+from toolchain.diagnostics import Span
 
 MAX_EXPANSION = 10_000
 """Largest domain (product of the quantified variables' domains) expanded in place."""

@@ -12,8 +12,9 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
 
-from toolchain.chronicles.model import Expr, Lit, Op, Ref, Span
+from toolchain.chronicles.model import Expr, Lit, Op, Ref
 from toolchain.chronicles.scope import Context
+from toolchain.diagnostics import Span
 
 AnchorKind = Literal["start", "end", "origin", "sub_start", "sub_end", "named"]
 

@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
-from toolchain.anml.writer import write_expr, write_interval
 from toolchain.chronicles.model import Chronicle, Condition, Expr, Lit, Model, Op, Param, Ref
+from toolchain.chronicles.printer import print_expr, print_interval
 from toolchain.chronicles.scope import Context, mentions_time
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.present import clock
@@ -379,7 +379,7 @@ class _Checker:
         who = self.who(action)
         for constraint in instance.chronicle.constraints:
             expr = constraint.expr
-            text = write_expr(substitute(expr, instance.context, instance.env))
+            text = print_expr(substitute(expr, instance.context, instance.env))
             try:
                 holds = self.evaluator.holds(expr, instance.context, instance.env, None)
             except EvalError as error:
@@ -415,7 +415,7 @@ class _Checker:
             return None
         if not isinstance(value, Fraction):
             return None
-        text = write_expr(substitute(right, instance.context, instance.env))
+        text = print_expr(substitute(right, instance.context, instance.env))
         shown = f"{text} = {show_value(value)}" if text != show_value(value) else text
         return f"{shown} ({self.clock(value)})"
 
@@ -480,7 +480,7 @@ class _Checker:
                 if not self.evaluator.holds(guard.expr, context, env, lo):
                     return False
             except EvalError as error:
-                text = write_expr(substitute(guard.expr, context, env))
+                text = print_expr(substitute(guard.expr, context, env))
                 self.violation(
                     "condition",
                     f"{source.by}: whether its 'when' guard {text} holds at {self.when(lo)} is "
@@ -574,7 +574,7 @@ class _Checker:
     def _time(self, expr: Expr, context: Context, env: Mapping[str, Value]) -> Fraction:
         value = self.evaluator.eval(expr, context, env, None)
         if isinstance(value, bool) or not isinstance(value, Fraction):
-            raise EvalError(f"{write_expr(expr)} is not a time")
+            raise EvalError(f"{print_expr(expr)} is not a time")
         return value
 
     def _bounds(
@@ -598,7 +598,7 @@ class _Checker:
     def _condition(self, instance: _Instance, condition: Condition) -> None:
         action = instance.action
         context, env = instance.context, instance.env
-        text = write_expr(substitute(condition.expr, context, env))
+        text = print_expr(substitute(condition.expr, context, env))
         try:
             lo, hi = self._bounds(condition, context, env)
         except EvalError as error:
@@ -1079,7 +1079,7 @@ class _Checker:
             for part in expr.args:
                 self._method_constraint(part, context, env, points, call, kind)
             return
-        text = write_expr(substitute(expr, context, env))
+        text = print_expr(substitute(expr, context, env))
         reason = f"{call} requires {text}"
         if not mentions_time(expr, context):
             try:
@@ -1132,8 +1132,8 @@ class _Checker:
         call: str,
         kind: ViolationKind,
     ) -> None:
-        text = write_expr(substitute(condition.expr, context, env))
-        interval = write_interval(condition.interval)
+        text = print_expr(substitute(condition.expr, context, env))
+        interval = print_interval(condition.interval)
         reason = f"{call} needs {interval} {text}"
         if not mentions_fluent(condition.expr, context):
             try:
