@@ -3,16 +3,21 @@ construct as a positioned error, and the reverse map back to the user's chronicl
 
 from __future__ import annotations
 
+import itertools
 from fractions import Fraction
 from pathlib import Path
+from typing import get_args
 
 import pytest
 import unified_planning.model as upm
+from unified_planning.environment import Environment
 from unified_planning.model.htn import HierarchicalProblem
 
 from tests.conftest import FIXTURES, corpus
 from toolchain.anml.parser import parse_files, parse_text
+from toolchain.chronicles.operators import OPERATORS, OpName, Value
 from toolchain.convert import Conversion, convert
+from toolchain.convert.expressions import UP_OPERATORS
 from toolchain.diagnostics import Diagnostic, HanmlError
 
 HEADER = """
@@ -235,6 +240,32 @@ def test_operators_aries_cannot_read_are_rewritten() -> None:
     assert got["[start, end]"] == ["((x and y) or ((not x) and (not y)))"]
 
 
+def test_every_operator_means_in_unified_planning_what_the_operator_table_says() -> None:
+    """The converter's builders against the table the checker and the validator use, on
+    every combination of small operands, evaluated by UP's own simplifier."""
+    env = Environment()
+    em = env.expression_manager
+    assert set(UP_OPERATORS) == set(OPERATORS) == set(get_args(OpName))
+    booleans: list[bool] = [False, True]
+    numbers = [Fraction(-2), Fraction(0), Fraction(1, 2), Fraction(3)]
+    for name, operator in OPERATORS.items():
+        values: list[Value] = [*booleans] if operator.operands == "boolean" else [*numbers]
+        if operator.operands == "any":
+            values = [*booleans, *numbers]
+        for operands in itertools.product(values, repeat=operator.arity):
+            if name == "/" and operands[1] == 0:
+                continue
+            if operator.operands == "any" and isinstance(operands[0], bool) != isinstance(
+                operands[1], bool
+            ):
+                continue  # the checker refuses comparing a boolean with a number
+            nodes = [em.Bool(v) if isinstance(v, bool) else em.Real(v) for v in operands]
+            node = env.simplifier.simplify(UP_OPERATORS[name](em, *nodes))
+            expected = operator.apply(*operands)
+            got = node.bool_constant_value() if node.is_bool_constant() else node.constant_value()
+            assert got == expected, (name, operands)
+
+
 def test_conditional_effects_are_split_into_variants() -> None:
     c = conv(
         "fluent boolean x := false; fluent boolean y := true;\n"
@@ -330,6 +361,15 @@ def test_tasks_and_methods() -> None:
         "(end(s1) + 5 <= start(s2))",
         "(end(s1) < start(s2))",
     ]
+
+
+def test_a_delay_may_be_a_quotient_of_numbers() -> None:
+    method = conv(
+        "task t(); action x() { duration := 1; };\n"
+        "method m() refines t() {\n  s1 : x(); s2 : x();\n  end(s1) + 5 / 2 <= start(s2);\n};\n"
+        "g : t();"
+    ).problem.method("m")
+    assert [str(k) for k in method.constraints] == ["(end(s1) + 5/2 <= start(s2))"]
 
 
 def test_a_method_without_subtasks_takes_its_conditions_as_preconditions() -> None:

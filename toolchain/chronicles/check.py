@@ -9,12 +9,10 @@ on what a name means.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 from toolchain.chronicles.model import (
-    ARITHMETIC_OPS,
     BOOL,
-    BOOLEAN_OPS,
     ROOT_TYPE,
     START,
     BoolType,
@@ -40,6 +38,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
+from toolchain.chronicles.operators import OPERATORS, OperandKind, Operator
 from toolchain.chronicles.printer import show
 from toolchain.chronicles.scope import (
     BUILTIN_TIMEPOINTS,
@@ -617,28 +616,28 @@ class _Checker:
             )
 
     def _op(self, expr: Op, context: Context) -> ValueType | None:
+        operator = OPERATORS[expr.op]
         operands = [self._expr(arg, context) for arg in expr.args]
         pairs = list(zip(expr.args, operands, strict=True))
-        if expr.op in BOOLEAN_OPS:
-            for arg, vtype in pairs:
-                if vtype is not None and not isinstance(vtype, BoolType):
-                    self.error(
-                        self._at(arg),
-                        f"operand of '{expr.op}' must be boolean, got {_describe(arg, vtype)}",
-                    )
+        if operator.is_comparison:
+            self._comparison(expr, operator, pairs)
             return BOOL
-        if expr.op in ARITHMETIC_OPS:
-            for arg, vtype in pairs:
-                if vtype is not None and not _is_number(vtype):
-                    self.error(
-                        self._at(arg),
-                        f"operand of '{expr.op}' must be a number, got {_describe(arg, vtype)}",
-                    )
-            return arith_type(expr, operands)
+        fits, words = _OPERANDS[operator.operands]
+        for arg, vtype in pairs:
+            if vtype is not None and not fits(vtype):
+                self.error(
+                    self._at(arg),
+                    f"operand of '{expr.op}' must be {words}, got {_describe(arg, vtype)}",
+                )
+        return BOOL if operator.result == "boolean" else arith_type(expr, operands)
+
+    def _comparison(
+        self, expr: Op, operator: Operator, pairs: list[tuple[Expr, ValueType | None]]
+    ) -> None:
         (left, lt), (right, rt) = pairs
         if lt is None or rt is None:
-            return BOOL
-        if expr.op in ("==", "!="):
+            return
+        if operator.operands == "any":
             comparable = (
                 (_is_number(lt) and _is_number(rt))
                 or (isinstance(lt, BoolType) and isinstance(rt, BoolType))
@@ -658,6 +657,12 @@ class _Checker:
                 self._at(expr),
                 f"cannot compare {_describe(left, lt)} with {_describe(right, rt)} "
                 f"using '{expr.op}'",
-                None if expr.op in ("==", "!=") else f"'{expr.op}' compares numbers",
+                None if operator.operands == "any" else f"'{expr.op}' compares numbers",
             )
-        return BOOL
+
+
+_OPERANDS: dict[OperandKind, tuple[Callable[[ValueType], bool], str]] = {
+    "boolean": (lambda t: isinstance(t, BoolType), "boolean"),
+    "number": (_is_number, "a number"),
+}
+"""What an operand of a boolean or arithmetic operator must be, and how messages say it."""

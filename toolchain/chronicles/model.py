@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
+from toolchain.chronicles.operators import OpName
 from toolchain.diagnostics import Span
 
 
@@ -184,17 +185,6 @@ class Wildcard:
     """``*`` in the arguments of a value assignment: every object of the parameter's type."""
 
     span: Span | None = _span()
-
-
-OpName: TypeAlias = Literal[
-    "not", "and", "or", "xor", "implies",
-    "==", "!=", "<", "<=", ">", ">=",
-    "+", "-", "*", "/", "neg",
-]  # fmt: skip
-
-BOOLEAN_OPS = frozenset({"not", "and", "or", "xor", "implies"})
-COMPARISON_OPS = frozenset({"==", "!=", "<", "<=", ">", ">="})
-ARITHMETIC_OPS = frozenset({"+", "-", "*", "/", "neg"})
 
 
 @dataclass(frozen=True)

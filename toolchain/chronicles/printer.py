@@ -23,7 +23,6 @@ from collections.abc import Iterable
 from fractions import Fraction
 
 from toolchain.chronicles.model import (
-    COMPARISON_OPS,
     END,
     START,
     BoolType,
@@ -40,6 +39,7 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
+from toolchain.chronicles.operators import COMPARISON_OPS
 
 __all__ = [
     "Printer",

@@ -9,6 +9,8 @@ front end (ANML, HDDL) gives a name the same meaning.
 * :class:`Context` is a place inside a chronicle (or outside any, for untimed values);
   :meth:`Context.resolve` tells what a :class:`Ref` denotes as a :class:`Symbol`.
 * :func:`type_of` gives the :data:`ValueType` of an expression, or None when it is unknown.
+* :meth:`SymbolTable.groundings` lists the bindings of parameters to values (the one
+  grounding over objects, booleans and small integer ranges, for every stage).
 
 Lookup order for a name inside a chronicle: quantified variables (innermost first),
 parameters and local variables, named timepoints, then ``start``/``end``/``duration``,
@@ -18,16 +20,14 @@ of the subtask ``label``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import itertools
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal, TypeAlias, TypeVar
 
 from toolchain.chronicles.model import (
-    ARITHMETIC_OPS,
     BOOL,
-    BOOLEAN_OPS,
-    COMPARISON_OPS,
     ROOT_TYPE,
     BoolType,
     Chronicle,
@@ -49,6 +49,7 @@ from toolchain.chronicles.model import (
     TypeDecl,
     ValueType,
 )
+from toolchain.chronicles.operators import OPERATORS, Value
 
 SymbolKind: TypeAlias = Literal[
     "param",  # a parameter of the chronicle
@@ -66,8 +67,21 @@ Declaration: TypeAlias = Param | ObjectDecl | StateVar | TimepointDecl | Subtask
 TIME = RealType()
 """The type of timepoints and durations (time is rational)."""
 
+MAX_DOMAIN = 10_000
+"""The most values a type may have to be enumerated (quantifiers, forall effects, wildcards)."""
+
 BUILTIN_TIMEPOINTS = ("start", "end")
 DURATION = "duration"
+
+
+class Unenumerable(Exception):
+    """Bindings of parameters that cannot be listed: a type without a finite, small set of
+    values (``param``), or too many bindings together (``size``)."""
+
+    def __init__(self, param: Param, size: int | None = None) -> None:
+        super().__init__(f"cannot enumerate {param.name} of type {param.type}")
+        self.param = param
+        self.size = size
 
 
 @dataclass(frozen=True)
@@ -144,6 +158,40 @@ class SymbolTable:
     def objects_of(self, type_name: str) -> list[ObjectDecl]:
         """The objects of a type, including those of its subtypes, in declaration order."""
         return [o for o in self.objects.values() if self.is_subtype(o.type, type_name)]
+
+    # -- grounding -------------------------------------------------------------
+
+    def values_of(self, vtype: ValueType, limit: int = MAX_DOMAIN) -> list[Value] | None:
+        """Every value of a type: its objects (with its subtypes'), both booleans, or the
+        integers of a bounded range of at most ``limit``; None when there are more."""
+        if isinstance(vtype, ObjectType):
+            return [o.name for o in self.objects_of(vtype.name)]
+        if isinstance(vtype, BoolType):
+            return [False, True]
+        if isinstance(vtype, IntType) and vtype.lower is not None and vtype.upper is not None:
+            if vtype.upper - vtype.lower + 1 > limit:
+                return None
+            return [Fraction(i) for i in range(vtype.lower, vtype.upper + 1)]
+        return None
+
+    def groundings(
+        self, params: Sequence[Param], limit: int | None = None
+    ) -> Iterator[dict[str, Value]]:
+        """Every binding of ``params`` to values, in order (the last parameter varies
+        fastest). Raises :class:`Unenumerable` when a parameter's type has too many values,
+        or (with ``limit``) when there are more than ``limit`` bindings."""
+        domains: list[list[Value]] = []
+        size = 1
+        for param in params:
+            values = self.values_of(param.type)
+            if values is None:
+                raise Unenumerable(param)
+            size *= max(len(values), 1)
+            if limit is not None and size > limit:
+                raise Unenumerable(param, size)
+            domains.append(values)
+        names = [p.name for p in params]
+        return (dict(zip(names, combo, strict=True)) for combo in itertools.product(*domains))
 
     def assignable(self, actual: ValueType, expected: ValueType) -> bool:
         """May a value of type ``actual`` be used where ``expected`` is required?
@@ -299,10 +347,9 @@ def type_of(expr: Expr, context: Context) -> ValueType | None:
     if isinstance(expr, Quant):
         return BOOL
     if isinstance(expr, Op):
-        if expr.op in BOOLEAN_OPS or expr.op in COMPARISON_OPS:
+        if OPERATORS[expr.op].result == "boolean":
             return BOOL
-        if expr.op in ARITHMETIC_OPS:
-            return arith_type(expr, [type_of(a, context) for a in expr.args])
+        return arith_type(expr, [type_of(a, context) for a in expr.args])
     return None  # a Wildcard
 
 
@@ -355,18 +402,3 @@ def _first(decls: Sequence[_Named]) -> dict[str, _Named]:
     for decl in decls:
         out.setdefault(decl.name, decl)
     return out
-
-
-def mentions_time(expr: Expr, context: Context) -> bool:
-    """Does an expression name a timepoint (``start``, ``end(s1)``, ``duration``...)?"""
-    if isinstance(expr, Ref):
-        symbol = context.resolve(expr)
-        if symbol is not None and symbol.kind in ("timepoint", "duration"):
-            return True
-        return any(mentions_time(a, context) for a in expr.args)
-    if isinstance(expr, Op):
-        return any(mentions_time(a, context) for a in expr.args)
-    if isinstance(expr, Quant):
-        inner = context.bind(expr.params)
-        return any(mentions_time(e, inner) for e in expr.body)
-    return False

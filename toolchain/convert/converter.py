@@ -48,19 +48,21 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.chronicles.scope import Context, SymbolTable, mentions_time
-from toolchain.convert.expressions import Expressions, Refused, Subst, span_of
-from toolchain.convert.names import Names
-from toolchain.convert.reverse import ActionOrigin, ActionRole, MethodOrigin, ReverseMap
-from toolchain.convert.timing import (
+from toolchain.chronicles.operators import OPERATORS
+from toolchain.chronicles.scope import Context, SymbolTable, Unenumerable
+from toolchain.chronicles.timing import (
     END_ANCHOR,
     ORIGIN,
     START_ANCHOR,
     TimeError,
     TimePoint,
-    linear,
+    difference,
     timepoint,
 )
+from toolchain.chronicles.walk import mentions_time
+from toolchain.convert.expressions import Expressions, Refused, Subst, span_of
+from toolchain.convert.names import Names
+from toolchain.convert.reverse import ActionOrigin, ActionRole, MethodOrigin, ReverseMap
 from toolchain.diagnostics import Diagnostic, HanmlError, Span
 
 AUX_MAX_DURATION = 1_000_000
@@ -403,31 +405,28 @@ class Converter:
             raise Refused(
                 target.span, f"'{target.name}' takes {len(sv.params)} argument(s), got {len(args)}"
             )
-        choices: list[list[FNode]] = []
-        for arg, param in zip(args, sv.params, strict=True):
-            if isinstance(arg, Wildcard):
-                values = self.exprs.domain(param.type)
-                if values is None:
-                    raise Refused(
-                        arg.span,
-                        f"a wildcard for the parameter '{param.name}' of '{sv.name}' needs a "
-                        "finite type",
-                    )
-                choices.append(values)
-            else:
-                choices.append([self._constant_value(arg, span_of(arg) or target.span)])
+        fixed = {
+            i: self._constant_value(a, span_of(a) or target.span)
+            for i, a in enumerate(args)
+            if not isinstance(a, Wildcard)
+        }
+        # one slot per wildcard, named by its position (a signature may repeat a name)
+        slots = [Param(str(i), p.type) for i, p in enumerate(sv.params) if i not in fixed]
+        try:
+            bindings = list(self.exprs.groundings(slots, {}, limit=None))
+        except Unenumerable as err:
+            index = int(err.param.name)
+            raise Refused(
+                args[index].span,
+                f"a wildcard for the parameter '{sv.params[index].name}' of '{sv.name}' needs a "
+                "finite type",
+            ) from None
         value = self._constant_value(assignment.value, span_of(assignment.value) or assignment.span)
         fluent = self.fluents[sv.name]
         out: list[tuple[FNode, FNode]] = []
-
-        def product(prefix: list[FNode], rest: list[list[FNode]]) -> None:
-            if not rest:
-                out.append((self.em.FluentExp(fluent, prefix), value))
-                return
-            for choice in rest[0]:
-                product([*prefix, choice], rest[1:])
-
-        product([], choices)
+        for binding in bindings:
+            full = [fixed[i] if i in fixed else binding[str(i)] for i in range(len(args))]
+            out.append((self.em.FluentExp(fluent, full), value))
         return out, wildcards
 
     # -- phase: transition locks ------------------------------------------------------
@@ -667,20 +666,19 @@ class Converter:
             return None
         left, right = expr.args
         op: str = expr.op
+        mirror = str(OPERATORS[expr.op].mirror)
         if _is_duration(right, context) and not _is_duration(left, context):
-            left, right = right, left
-            op = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "=="}[op]
+            left, right, op, mirror = right, left, mirror, op
         if not _is_duration(left, context):
             # e.g. 'end - start >= 5': a linear form over start/end only
             try:
-                diff = linear(left, context).plus(linear(right, context).scaled(Fraction(-1)))
+                diff = difference(expr, context)
             except TimeError:
                 return None
             if diff.terms == {END_ANCHOR: 1, START_ANCHOR: -1}:
                 return op, self._number(-diff.constant)
             if diff.terms == {END_ANCHOR: -1, START_ANCHOR: 1}:
-                flipped = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "=="}[op]
-                return flipped, self._number(diff.constant)
+                return mirror, self._number(diff.constant)
             return None
         if mentions_time(right, context):
             return None
@@ -739,12 +737,13 @@ class Converter:
                 "constants get their value in the problem, e.g. 'path(L1, L2) := true;'",
             )
         inner = context.bind(effect.forall) if effect.forall else context
-        groundings = self.exprs.groundings(effect.forall, subst) if effect.forall else iter([subst])
-        if groundings is None:
+        try:
+            groundings = self.exprs.groundings(effect.forall, subst)
+        except Unenumerable:
             raise Refused(
                 effect.span,
                 "a forall effect over a type without a finite, small set of values",
-            )
+            ) from None
         for grounded in groundings:
             self._grounded_effect_into(spec, effect, inner, grounded, timing)
 
@@ -1002,9 +1001,12 @@ class Converter:
         if effect.op != ":=":
             raise Refused(effect.span, f"an initial value given with '{effect.op}'")
         sv = self._state_var(effect.target)
-        groundings = self.exprs.groundings(effect.forall, {}) if effect.forall else iter([{}])
-        if groundings is None:
-            raise Refused(effect.span, "a forall effect over a type without a finite set of values")
+        try:
+            groundings = self.exprs.groundings(effect.forall, {})
+        except Unenumerable:
+            raise Refused(
+                effect.span, "a forall effect over a type without a finite set of values"
+            ) from None
         inner = context.bind(effect.forall) if effect.forall else context
         fluent = self.fluents[sv.name]
         for grounded in groundings:

@@ -11,20 +11,19 @@ Timepoints are only allowed where a ``time`` builder is given (constraints).
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from fractions import Fraction
 
 import unified_planning.model as upm
 from unified_planning.environment import Environment
 from unified_planning.model import FNode
+from unified_planning.model.expression import ExpressionManager
 
 from toolchain.chronicles.model import (
     BoolType,
     Expr,
     IntType,
     Lit,
-    ObjectType,
     Op,
     Param,
     Quant,
@@ -33,13 +32,10 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.chronicles.scope import Context, SymbolTable, mentions_time
-from toolchain.convert.timing import (
-    TimeComparison,
-    TimeError,
-    TimePoint,
-    comparison,
-)
+from toolchain.chronicles.operators import OPERATORS, OpName, Value
+from toolchain.chronicles.scope import Context, SymbolTable, Unenumerable
+from toolchain.chronicles.timing import TimeComparison, TimeError, TimePoint, comparison
+from toolchain.chronicles.walk import mentions_time
 from toolchain.diagnostics import Span
 
 MAX_EXPANSION = 10_000
@@ -57,6 +53,39 @@ class Refused(Exception):
         self.span = span
         self.message = message
         self.hint = hint
+
+
+def _iff(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
+    return em.Or(em.And(a, b), em.And(em.Not(a), em.Not(b)))
+
+
+def _equals(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
+    """``==``: a boolean equivalence is spelled with and/or/not (Aries reads no boolean ``==``)."""
+    if a.type.is_bool_type() and b.type.is_bool_type():
+        return _iff(em, a, b)
+    return em.Equals(a, b)
+
+
+UP_OPERATORS: dict[OpName, Callable[..., FNode]] = {
+    "not": lambda em, a: em.Not(a),
+    "and": lambda em, a, b: em.And(a, b),
+    "or": lambda em, a, b: em.Or(a, b),
+    "implies": lambda em, a, b: em.Or(em.Not(a), b),
+    "xor": lambda em, a, b: em.Or(em.And(a, em.Not(b)), em.And(em.Not(a), b)),
+    "==": _equals,
+    "!=": lambda em, a, b: em.Not(_equals(em, a, b)),
+    "<": lambda em, a, b: em.LT(a, b),
+    "<=": lambda em, a, b: em.LE(a, b),
+    ">": lambda em, a, b: em.GT(a, b),
+    ">=": lambda em, a, b: em.GE(a, b),
+    "+": lambda em, a, b: em.Plus(a, b),
+    "-": lambda em, a, b: em.Minus(a, b),
+    "*": lambda em, a, b: em.Times(a, b),
+    "/": lambda em, a, b: em.Div(a, b),
+    "neg": lambda em, a: em.Times(em.Int(-1), a),
+}
+"""Each operator of :data:`~toolchain.chronicles.operators.OPERATORS` as unified-planning
+builds it (operators Aries does not read rewritten into an equivalent)."""
 
 
 def span_of(node: object) -> Span | None:
@@ -96,42 +125,34 @@ class Expressions:
             raise Refused(span or vtype.span, f"unknown type '{vtype.name}'")
         return self.user_types[vtype.name]
 
+    def constant(self, value: Value) -> FNode:
+        """A value of the chronicle model (an object's name, a boolean, a number)."""
+        if isinstance(value, bool):
+            return self.em.Bool(value)
+        if isinstance(value, str):
+            return self.em.ObjectExp(self.objects[value])
+        if value.denominator == 1:
+            return self.em.Int(int(value))
+        return self.em.Real(value)
+
     def domain(self, vtype: ValueType) -> list[FNode] | None:
         """Every value of a type when there are finitely (and few enough) many, else None."""
-        if isinstance(vtype, ObjectType):
-            decls = self.table.objects_of(vtype.name)
-            return [
-                self.em.ObjectExp(self.objects[o.name]) for o in decls if o.name in self.objects
-            ]
-        if isinstance(vtype, BoolType):
-            return [self.em.TRUE(), self.em.FALSE()]
-        bounded = isinstance(vtype, IntType) and None not in (vtype.lower, vtype.upper)
-        if bounded and isinstance(vtype, IntType) and vtype.lower is not None:
-            assert vtype.upper is not None
-            if vtype.upper - vtype.lower < MAX_EXPANSION:
-                return [self.em.Int(i) for i in range(vtype.lower, vtype.upper + 1)]
-        return None
+        values = self.table.values_of(vtype)
+        if values is None:
+            return None
+        return [self.constant(v) for v in values if not isinstance(v, str) or v in self.objects]
 
     def groundings(
-        self, params: Sequence[Param], subst: Subst
-    ) -> Iterator[dict[str, FNode]] | None:
-        """Every substitution of ``params`` by values (None when a domain is infinite/too big)."""
-        domains: list[list[FNode]] = []
-        size = 1
-        for param in params:
-            values = self.domain(param.type)
-            if values is None:
-                return None
-            size *= max(len(values), 1)
-            if size > MAX_EXPANSION:
-                return None
-            domains.append(values)
+        self, params: Sequence[Param], subst: Subst, limit: int | None = MAX_EXPANSION
+    ) -> Iterator[dict[str, FNode]]:
+        """``subst`` extended with every binding of ``params``; raises
+        :class:`~toolchain.chronicles.scope.Unenumerable` when there are too many."""
+        bindings = self.table.groundings(params, limit=limit)
 
         def generate() -> Iterator[dict[str, FNode]]:
-            for combo in itertools.product(*domains):
-                extended = dict(subst)
-                extended.update({p.name: v for p, v in zip(params, combo, strict=True)})
-                yield extended
+            for binding in bindings:
+                if all(not isinstance(v, str) or v in self.objects for v in binding.values()):
+                    yield {**subst, **{k: self.constant(v) for k, v in binding.items()}}
 
         return generate()
 
@@ -196,8 +217,11 @@ class Expressions:
         # names bound by the quantifier shadow outer substitutions
         outer = {k: v for k, v in subst.items() if k not in {p.name for p in quant.params}}
         combine = self.em.And if quant.quantifier == "forall" else self.em.Or
-        grounded = self.groundings(quant.params, outer)
-        if grounded is not None:
+        try:
+            grounded = self.groundings(quant.params, outer)
+        except Unenumerable:
+            pass  # a UP quantifier
+        else:
             parts = [
                 combine(*[self.value(e, inner, g, time) for e in quant.body]) for g in grounded
             ]
@@ -215,58 +239,15 @@ class Expressions:
         return self.em.Exists(body, *variables)
 
     def _op(self, expr: Op, context: Context, subst: Subst, time: TimeBuilder | None) -> FNode:
-        em = self.em
-        op = expr.op
-        if op in ("==", "!=", "<", "<=", ">", ">=") and any(
-            mentions_time(a, context) for a in expr.args
-        ):
+        if OPERATORS[expr.op].is_comparison and any(mentions_time(a, context) for a in expr.args):
             if time is None:
                 raise Refused(
                     expr.span,
                     "timepoints may only be compared in a constraint of the chronicle",
                 )
             return self.time_comparison(expr, context, time)
-
-        def arg(i: int) -> FNode:
-            return self.value(expr.args[i], context, subst, time)
-
-        if op == "not":
-            return em.Not(arg(0))
-        if op == "and":
-            return em.And(arg(0), arg(1))
-        if op == "or":
-            return em.Or(arg(0), arg(1))
-        if op == "implies":
-            return em.Or(em.Not(arg(0)), arg(1))
-        if op == "xor":
-            a, b = arg(0), arg(1)
-            return em.Or(em.And(a, em.Not(b)), em.And(em.Not(a), b))
-        if op in ("==", "!="):
-            a, b = arg(0), arg(1)
-            if a.type.is_bool_type() and b.type.is_bool_type():
-                same = em.Or(em.And(a, b), em.And(em.Not(a), em.Not(b)))
-            else:
-                same = em.Equals(a, b)
-            return same if op == "==" else em.Not(same)
-        if op == "<":
-            return em.LT(arg(0), arg(1))
-        if op == "<=":
-            return em.LE(arg(0), arg(1))
-        if op == ">":
-            return em.GT(arg(0), arg(1))
-        if op == ">=":
-            return em.GE(arg(0), arg(1))
-        if op == "+":
-            return em.Plus(arg(0), arg(1))
-        if op == "-":
-            return em.Minus(arg(0), arg(1))
-        if op == "*":
-            return em.Times(arg(0), arg(1))
-        if op == "/":
-            return em.Div(arg(0), arg(1))
-        if op == "neg":
-            return em.Times(em.Int(-1), arg(0))
-        raise Refused(expr.span, f"unknown operator '{op}'")  # pragma: no cover
+        args = [self.value(a, context, subst, time) for a in expr.args]
+        return UP_OPERATORS[expr.op](self.em, *args)
 
     def time_comparison(self, expr: Op, context: Context, time: TimeBuilder) -> FNode:
         try:

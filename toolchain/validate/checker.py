@@ -24,13 +24,23 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
-from toolchain.chronicles.model import Chronicle, Condition, Expr, Lit, Model, Op, Param, Ref
+from toolchain.chronicles.model import Chronicle, Condition, Expr, Model, Op, Param, Ref
+from toolchain.chronicles.operators import OPERATORS, OpName, same
 from toolchain.chronicles.printer import print_expr, print_interval
-from toolchain.chronicles.scope import Context, mentions_time
+from toolchain.chronicles.scope import Context
+from toolchain.chronicles.timing import (
+    ORIGIN,
+    Anchor,
+    Linear,
+    TimeError,
+    difference,
+    timepoint,
+)
+from toolchain.chronicles.walk import mentions_fluent, mentions_time
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.present import clock
 from toolchain.validate.schedule import Failure, Scheduler, windows_of
@@ -47,11 +57,9 @@ from toolchain.validate.semantics import (
     World,
     at,
     is_initial,
-    mentions_fluent,
-    same,
     show_key,
     show_value,
-    substitute,
+    text_of,
 )
 
 ViolationKind: TypeAlias = Literal[
@@ -69,8 +77,6 @@ ViolationKind: TypeAlias = Literal[
 
 MAX_LOCAL_CHOICES = 256
 """Local variables missing from the plan are enumerated up to this many combinations."""
-
-TIME_KINDS = ("timepoint", "duration")
 
 
 @dataclass(frozen=True)
@@ -128,29 +134,6 @@ class _Instance:
     @property
     def id(self) -> str:
         return self.action.id
-
-
-@dataclass
-class _Linear:
-    """``Σ coef·timepoint + constant`` over scheduler variables."""
-
-    terms: dict[int, Fraction] = field(default_factory=dict)
-    constant: Fraction = Fraction(0)
-
-    def add(self, other: _Linear, sign: int = 1) -> _Linear:
-        terms = dict(self.terms)
-        for var, coef in other.terms.items():
-            terms[var] = terms.get(var, Fraction(0)) + sign * coef
-        return _Linear(
-            {v: c for v, c in terms.items() if c != 0}, self.constant + sign * other.constant
-        )
-
-    def scale(self, factor: Fraction) -> _Linear:
-        return _Linear({v: c * factor for v, c in self.terms.items()}, self.constant * factor)
-
-
-class _NotLinear(Exception):
-    pass
 
 
 class _Unscheduled(Exception):
@@ -379,7 +362,7 @@ class _Checker:
         who = self.who(action)
         for constraint in instance.chronicle.constraints:
             expr = constraint.expr
-            text = print_expr(substitute(expr, instance.context, instance.env))
+            text = text_of(expr, instance.context, instance.env)
             try:
                 holds = self.evaluator.holds(expr, instance.context, instance.env, None)
             except EvalError as error:
@@ -415,7 +398,7 @@ class _Checker:
             return None
         if not isinstance(value, Fraction):
             return None
-        text = print_expr(substitute(right, instance.context, instance.env))
+        text = text_of(right, instance.context, instance.env)
         shown = f"{text} = {show_value(value)}" if text != show_value(value) else text
         return f"{shown} ({self.clock(value)})"
 
@@ -480,7 +463,7 @@ class _Checker:
                 if not self.evaluator.holds(guard.expr, context, env, lo):
                     return False
             except EvalError as error:
-                text = print_expr(substitute(guard.expr, context, env))
+                text = text_of(guard.expr, context, env)
                 self.violation(
                     "condition",
                     f"{source.by}: whether its 'when' guard {text} holds at {self.when(lo)} is "
@@ -598,7 +581,7 @@ class _Checker:
     def _condition(self, instance: _Instance, condition: Condition) -> None:
         action = instance.action
         context, env = instance.context, instance.env
-        text = print_expr(substitute(condition.expr, context, env))
+        text = text_of(condition.expr, context, env)
         try:
             lo, hi = self._bounds(condition, context, env)
         except EvalError as error:
@@ -772,7 +755,7 @@ class _Checker:
             self.action_vars[action.id] = (s, e)
             self.sched.edge(e, self.horizon)
         self.used: dict[str, int] = {}
-        self.post: list[tuple[_Linear, str, str]] = []
+        self.post: list[tuple[Linear[int], OpName, str]] = []
         roots: Sequence[DecompositionNode] | None = None
         if self.plan.decomposition:
             if hierarchical:
@@ -810,11 +793,11 @@ class _Checker:
             self._schedule_failure(failure)
         if failures:
             return
-        for linear, op, reason in self.post:
-            if not _compare(self._value(linear), op):
+        for form, op, reason in self.post:
+            if not _compare(self._value(form), op):
                 self.violation("decomposition", f"{reason} does not hold")
 
-    def _value(self, linear: _Linear) -> tuple[Fraction, Fraction]:
+    def _value(self, linear: Linear[int]) -> tuple[Fraction, Fraction]:
         total, eps = linear.constant, Fraction(0)
         for var, coef in linear.terms.items():
             instant = self.sched.value(var)
@@ -860,11 +843,11 @@ class _Checker:
         timepoints are ``start`` and ``end``, with its subtasks ``children`` (None: not
         checked)."""
         points: dict[str, int] = {"start": start, "end": end}
-        for timepoint in chronicle.timepoints:
-            var = self.sched.var(f"the timepoint {timepoint.name} of {call}")
+        for declared in chronicle.timepoints:
+            var = self.sched.var(f"the timepoint {declared.name} of {call}")
             self.sched.edge(start, var)
             self.sched.edge(var, end)
-            points[timepoint.name] = var
+            points[declared.name] = var
         if children is not None:
             points.update(self._subtasks(chronicle, context, env, start, end, children, call, path))
         kind: ViolationKind = "goal" if chronicle.kind == "initial" else "decomposition"
@@ -1033,38 +1016,12 @@ class _Checker:
 
     # -- method constraints and conditions ---------------------------------------------------
 
-    def _linear(
-        self, expr: Expr, context: Context, env: Mapping[str, Value], points: Mapping[str, int]
-    ) -> _Linear:
-        if isinstance(expr, Ref):
-            symbol = context.resolve(expr)
-            if symbol is not None and symbol.kind == "timepoint":
-                if symbol.name not in points:
-                    raise _Unscheduled(symbol.name)
-                return _Linear({points[symbol.name]: Fraction(1)})
-            if symbol is not None and symbol.kind == "duration":
-                return _Linear({points["end"]: Fraction(1), points["start"]: Fraction(-1)})
-        if isinstance(expr, Op) and expr.op in ("+", "-", "neg", "*", "/"):
-            if expr.op == "neg":
-                return self._linear(expr.args[0], context, env, points).scale(Fraction(-1))
-            if expr.op in ("+", "-"):
-                left = self._linear(expr.args[0], context, env, points)
-                right = self._linear(expr.args[1], context, env, points)
-                return left.add(right, 1 if expr.op == "+" else -1)
-            left = self._linear(expr.args[0], context, env, points)
-            right = self._linear(expr.args[1], context, env, points)
-            if expr.op == "*" and not left.terms:
-                return right.scale(left.constant)
-            if not right.terms and (expr.op == "*" or right.constant != 0):
-                factor = right.constant if expr.op == "*" else 1 / right.constant
-                return left.scale(factor)
-            raise _NotLinear
-        if isinstance(expr, Lit | Ref | Op) and not mentions_time(expr, context):
-            value = self.world.static(expr, context, env)
-            if isinstance(value, bool) or not isinstance(value, Fraction):
-                raise _NotLinear
-            return _Linear({}, value)
-        raise _NotLinear
+    def _number(self, expr: Expr, context: Context, env: Mapping[str, Value]) -> Fraction:
+        """A delay without time (``dur(a, f, t)``), evaluated in the problem."""
+        value = self.world.static(expr, context, env)
+        if isinstance(value, bool) or not isinstance(value, Fraction):
+            raise TimeError(None, f"{show_value(value)} is not a number")
+        return value
 
     def _method_constraint(
         self,
@@ -1079,7 +1036,7 @@ class _Checker:
             for part in expr.args:
                 self._method_constraint(part, context, env, points, call, kind)
             return
-        text = print_expr(substitute(expr, context, env))
+        text = text_of(expr, context, env)
         reason = f"{call} requires {text}"
         if not mentions_time(expr, context):
             try:
@@ -1092,17 +1049,16 @@ class _Checker:
             self.cannot(f"the temporal constraint {text} of {call}")
             return
         try:
-            left = self._linear(expr.args[0], context, env, points)
-            right = self._linear(expr.args[1], context, env, points)
+            diff = difference(expr, context, lambda e: self._number(e, context, env))
+            scheduled = diff.renamed(lambda anchor: _point(anchor, points))  # diff op 0
         except _Unscheduled:
             return  # a subtask without times: no decomposition, or its violation is reported
-        except (EvalError, _NotLinear):
+        except (EvalError, TimeError):
             self.cannot(f"the temporal constraint {text} of {call}")
             return
-        diff = left.add(right, -1)  # diff op 0
-        self._difference(diff, expr.op, reason)
+        self._difference(scheduled, expr.op, reason)
 
-    def _difference(self, diff: _Linear, op: str, reason: str) -> None:
+    def _difference(self, diff: Linear[int], op: OpName, reason: str) -> None:
         """``diff op 0`` as edges when it relates two timepoints (or one and the origin)."""
         terms = dict(diff.terms)
         if len(terms) == 1:
@@ -1132,7 +1088,7 @@ class _Checker:
         call: str,
         kind: ViolationKind,
     ) -> None:
-        text = print_expr(substitute(condition.expr, context, env))
+        text = text_of(condition.expr, context, env)
         interval = print_interval(condition.interval)
         reason = f"{call} needs {interval} {text}"
         if not mentions_fluent(condition.expr, context):
@@ -1150,7 +1106,7 @@ class _Checker:
         except EvalError as error:
             self.cannot(f"the condition {text} of {call}: {error.message}")
             return
-        except _NotLinear:
+        except TimeError:
             self.cannot(f"the condition {text} of {call}: its interval")
             return
         lo = (lo_var, lo_delay, 1 if condition.interval.left_open else 0)
@@ -1175,22 +1131,20 @@ class _Checker:
         self, expr: Expr, context: Context, env: Mapping[str, Value], points: Mapping[str, int]
     ) -> tuple[int, Fraction]:
         """An interval bound as one timepoint plus a delay (a number: from the origin)."""
-        linear = self._linear(expr, context, env, points)
-        if not linear.terms:
-            return self.origin, linear.constant
-        if len(linear.terms) == 1 and next(iter(linear.terms.values())) == 1:
-            return next(iter(linear.terms)), linear.constant
-        raise _NotLinear
+        point = timepoint(expr, context, lambda e: self._number(e, context, env))
+        if point.anchor == ORIGIN:
+            return self.origin, point.delay
+        return _point(point.anchor, points), point.delay
 
 
-def _compare(value: tuple[Fraction, Fraction], op: str) -> bool:
+def _point(anchor: Anchor, points: Mapping[str, int]) -> int:
+    """The scheduler's variable for a timepoint of a chronicle (by its name there)."""
+    if str(anchor) not in points:
+        raise _Unscheduled(str(anchor))
+    return points[str(anchor)]
+
+
+def _compare(value: tuple[Fraction, Fraction], op: OpName) -> bool:
     """``value op 0`` for ``value = v + eps·δ`` (δ infinitesimal)."""
     sign = (value[0] > 0) - (value[0] < 0) if value[0] != 0 else (value[1] > 0) - (value[1] < 0)
-    return {
-        "<": sign < 0,
-        "<=": sign <= 0,
-        ">": sign > 0,
-        ">=": sign >= 0,
-        "==": sign == 0,
-        "!=": sign != 0,
-    }[op]
+    return bool(OPERATORS[op].apply(Fraction(sign), Fraction(0)))

@@ -21,10 +21,9 @@ are the initial state: they hold from time 0 on, including at 0.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from itertools import product
 from typing import NamedTuple, TypeAlias
 
 from toolchain.chronicles.model import (
@@ -44,17 +43,14 @@ from toolchain.chronicles.model import (
     ValueType,
     Wildcard,
 )
-from toolchain.chronicles.scope import Context, SymbolTable
+from toolchain.chronicles.operators import OPERATORS, OperandKind, Value, same
+from toolchain.chronicles.printer import print_expr
+from toolchain.chronicles.scope import Context, SymbolTable, Unenumerable
+from toolchain.chronicles.walk import substitute
 from toolchain.plan import TimedAction
-
-Value: TypeAlias = bool | Fraction | str
-"""A value: a boolean, a number (always a Fraction) or an object name."""
 
 SVKey: TypeAlias = tuple[str, tuple[Value, ...]]
 """A grounded state variable: its name and its argument values."""
-
-MAX_DOMAIN = 10_000
-"""Integer ranges larger than this are not enumerated (quantifiers, wildcards)."""
 
 
 class Instant(NamedTuple):
@@ -103,13 +99,6 @@ def show_value(value: Value) -> str:
 def show_key(key: SVKey) -> str:
     name, args = key
     return f"{name}({', '.join(show_value(a) for a in args)})" if args else name
-
-
-def same(a: Value, b: Value) -> bool:
-    """Equality that keeps booleans apart from numbers (``True == 1`` in Python)."""
-    if isinstance(a, bool) or isinstance(b, bool):
-        return isinstance(a, bool) and isinstance(b, bool) and a is b
-    return a == b
 
 
 # -------------------------------------------------------------------------- the world
@@ -220,37 +209,17 @@ class World:
             raise EvalError(f"{show_key(key)} has no value")
         return value
 
-    # -- domains -------------------------------------------------------------------
-
-    def domain(self, vtype: ValueType) -> list[Value] | None:
-        """Every value of a finite type (None for an infinite one)."""
-        if isinstance(vtype, ObjectType):
-            return [o.name for o in self.table.objects_of(vtype.name)]
-        if isinstance(vtype, BoolType):
-            return [False, True]
-        if isinstance(vtype, IntType) and vtype.lower is not None and vtype.upper is not None:
-            if vtype.upper - vtype.lower > MAX_DOMAIN:
-                return None
-            return [Fraction(i) for i in range(vtype.lower, vtype.upper + 1)]
-        return None
+    # -- bindings --------------------------------------------------------------------
 
     def groundings(
         self, params: Sequence[Param], env: Mapping[str, Value]
     ) -> Iterator[dict[str, Value]]:
         """``env`` extended with every combination of values of ``params``."""
-        if not params:
-            yield dict(env)
-            return
-        domains = []
-        for param in params:
-            values = self.domain(param.type)
-            if values is None:
-                raise EvalError(f"cannot enumerate {param.name} of type {param.type}")
-            domains.append(values)
-        for combination in product(*domains):
-            out = dict(env)
-            out.update({p.name: v for p, v in zip(params, combination, strict=True)})
-            yield out
+        try:
+            bindings = self.table.groundings(params)
+        except Unenumerable as error:
+            raise EvalError(str(error)) from None
+        return ({**env, **binding} for binding in bindings)
 
     def fits(self, value: Value, vtype: ValueType) -> bool:
         if isinstance(vtype, ObjectType):
@@ -393,10 +362,7 @@ class Evaluator:
     def holds(
         self, expr: Expr, context: Context, env: Mapping[str, Value], when: Instant | None
     ) -> bool:
-        value = self.eval(expr, context, env, when)
-        if not isinstance(value, bool):
-            raise EvalError(f"{show_value(value)} is not a truth value")
-        return value
+        return _truth(self.eval(expr, context, env, when))
 
     def eval(
         self, expr: Expr, context: Context, env: Mapping[str, Value], when: Instant | None
@@ -441,49 +407,19 @@ class Evaluator:
     def _op(
         self, expr: Op, context: Context, env: Mapping[str, Value], when: Instant | None
     ) -> Value:
-        op = expr.op
-
-        def value(e: Expr) -> Value:
-            return self.eval(e, context, env, when)
-
-        def truth(e: Expr) -> bool:
-            return self.holds(e, context, env, when)
-
-        if op == "not":
-            return not truth(expr.args[0])
-        if op == "and":
-            return all(truth(a) for a in expr.args)
-        if op == "or":
-            return any(truth(a) for a in expr.args)
-        if op == "implies":
-            return (not truth(expr.args[0])) or truth(expr.args[1])
-        if op == "xor":
-            return truth(expr.args[0]) != truth(expr.args[1])
-        if op in ("==", "!="):
-            equal = same(value(expr.args[0]), value(expr.args[1]))
-            return equal if op == "==" else not equal
-        numbers = [_number(value(a)) for a in expr.args]
-        if op == "<":
-            return numbers[0] < numbers[1]
-        if op == "<=":
-            return numbers[0] <= numbers[1]
-        if op == ">":
-            return numbers[0] > numbers[1]
-        if op == ">=":
-            return numbers[0] >= numbers[1]
-        if op == "+":
-            return numbers[0] + numbers[1]
-        if op == "-":
-            return numbers[0] - numbers[1]
-        if op == "*":
-            return numbers[0] * numbers[1]
-        if op == "/":
-            if numbers[1] == 0:
-                raise EvalError("division by zero")
-            return numbers[0] / numbers[1]
-        if op == "neg":
-            return -numbers[0]
-        raise EvalError(f"unknown operator {op}")  # pragma: no cover - the model is closed
+        """By the operator table: operands of its kind, left to right, and no more of
+        them once the first decides (``false and x``)."""
+        operator = OPERATORS[expr.op]
+        kind = _KINDS[operator.operands]
+        first = kind(self.eval(expr.args[0], context, env, when))
+        if operator.short_circuit is not None and first is operator.short_circuit[0]:
+            return operator.short_circuit[1]
+        rest = [kind(self.eval(a, context, env, when)) for a in expr.args[1:]]
+        try:
+            value: Value = operator.apply(first, *rest)
+        except ZeroDivisionError:
+            raise EvalError("division by zero") from None
+        return value
 
     # -- reads -------------------------------------------------------------------------
 
@@ -525,41 +461,42 @@ def _number(value: Value) -> Fraction:
     return value
 
 
-def mentions_fluent(expr: Expr, context: Context) -> bool:
-    """Does an expression read a fluent (anything that changes over time)?"""
-    if isinstance(expr, Ref):
-        symbol = context.resolve(expr)
-        if symbol is not None and symbol.kind == "fluent":
-            return True
-        return any(mentions_fluent(a, context) for a in expr.args)
-    if isinstance(expr, Op):
-        return any(mentions_fluent(a, context) for a in expr.args)
-    if isinstance(expr, Quant):
-        inner = context.bind(expr.params)
-        return any(mentions_fluent(e, inner) for e in expr.body)
-    return False
+def _truth(value: Value) -> bool:
+    if not isinstance(value, bool):
+        raise EvalError(f"{show_value(value)} is not a truth value")
+    return value
 
 
-def substitute(expr: Expr, context: Context, env: Mapping[str, Value]) -> Expr:
-    """``expr`` with its parameters replaced by their values (for messages)."""
-    if isinstance(expr, Ref):
-        if not expr.args:
-            symbol = context.resolve(expr)
-            if symbol is not None and symbol.kind in ("param", "variable") and symbol.name in env:
-                value = env[symbol.name]
-                if isinstance(value, str):
-                    return Ref(value)
-                return Lit(
+def _any(value: Value) -> Value:
+    return value
+
+
+_KINDS: dict[OperandKind, Callable[[Value], Value]] = {
+    "boolean": _truth,
+    "number": _number,
+    "any": _any,
+}
+"""An operand's value as its operator takes it (or an EvalError saying why not)."""
+
+
+def bindings(context: Context, env: Mapping[str, Value]) -> dict[str, Expr]:
+    """The values of a chronicle's parameters and variables in ``env``, as expressions."""
+    chronicle = context.chronicle
+    if chronicle is None:
+        return {}
+    out: dict[str, Expr] = {}
+    for param in (*chronicle.params, *chronicle.variables):
+        if param.name in env and param.name not in out:
+            value = env[param.name]
+            if isinstance(value, str):
+                out[param.name] = Ref(value)
+            else:
+                out[param.name] = Lit(
                     value if isinstance(value, bool) or value.denominator != 1 else int(value)
                 )
-            return expr
-        return Ref(expr.name, tuple(substitute(a, context, env) for a in expr.args))
-    if isinstance(expr, Op):
-        return Op(expr.op, tuple(substitute(a, context, env) for a in expr.args))
-    if isinstance(expr, Quant):
-        inner = context.bind(expr.params)
-        bound = {k: v for k, v in env.items() if k not in {p.name for p in expr.params}}
-        return Quant(
-            expr.quantifier, expr.params, tuple(substitute(e, inner, bound) for e in expr.body)
-        )
-    return expr
+    return out
+
+
+def text_of(expr: Expr, context: Context, env: Mapping[str, Value]) -> str:
+    """``expr`` with its parameters replaced by their values, for messages."""
+    return print_expr(substitute(expr, bindings(context, env)))

@@ -1,19 +1,25 @@
-"""Timepoint arithmetic of the chronicle model: `start + 5`, `end(s1)`, `end(s1) + 5 <= start(s2)`.
+"""Linear time arithmetic of chronicles: `start + 5`, `end(s1)`, `end(s1) + 5 <= start(s2)`.
 
-A timepoint expression is read as a linear sum of timepoints plus a rational constant.
-Interval bounds must be one timepoint plus a delay (or a bare number: an absolute time);
-temporal constraints must compare two timepoints (or one timepoint and a number) with a
-constant delay, which is what unified-planning can say. Nothing here imports unified-planning.
+A timepoint expression is read as a linear sum of timepoints (:class:`Anchor`) plus a
+rational constant (:class:`Linear`). An interval bound is one timepoint plus a delay, or a
+number: an absolute time (:func:`timepoint`); a temporal constraint compares two of them
+(:func:`difference`, :func:`comparison`). The converter (delays must be literal numbers:
+unified-planning's timings) and the validator (delays may be any value without time, such
+as a constant's, which it evaluates) both read time here; nothing here imports
+unified-planning.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Literal
+from typing import Generic, Literal, TypeVar
 
 from toolchain.chronicles.model import Expr, Lit, Op, Ref
+from toolchain.chronicles.operators import OPERATORS
 from toolchain.chronicles.scope import Context
+from toolchain.chronicles.walk import mentions_time
 from toolchain.diagnostics import Span
 
 AnchorKind = Literal["start", "end", "origin", "sub_start", "sub_end", "named"]
@@ -25,6 +31,7 @@ class Anchor:
 
     ``start``/``end``: the chronicle's own; ``origin``: absolute time 0;
     ``sub_start``/``sub_end``: of the subtask ``label``; ``named``: a declared timepoint.
+    Its text is the name the chronicle gives it: ``start``, ``end(s1)``, ``mid``.
     """
 
     kind: AnchorKind
@@ -59,12 +66,8 @@ class TimePoint:
         return f"{self.anchor} {sign} {abs(self.delay)}"
 
 
-class NotTemporal(Exception):
-    """The expression mentions no timepoint (it is an ordinary value expression)."""
-
-
 class TimeError(Exception):
-    """A timepoint expression unified-planning cannot express."""
+    """A timepoint expression that is not linear in time (or not of the shape asked for)."""
 
     def __init__(self, span: Span | None, message: str, hint: str | None = None) -> None:
         super().__init__(message)
@@ -73,21 +76,41 @@ class TimeError(Exception):
         self.hint = hint
 
 
-@dataclass
-class Linear:
-    """``sum(coeff * anchor) + constant``."""
+K = TypeVar("K", bound=Hashable)
+K2 = TypeVar("K2", bound=Hashable)
 
-    terms: dict[Anchor, Fraction]
+
+@dataclass
+class Linear(Generic[K]):
+    """``sum(coeff * term) + constant``; terms are anchors, or whatever they are renamed to."""
+
+    terms: dict[K, Fraction]
     constant: Fraction
 
-    def scaled(self, k: Fraction) -> Linear:
+    def scaled(self, k: Fraction) -> Linear[K]:
         return Linear({a: c * k for a, c in self.terms.items()}, self.constant * k)
 
-    def plus(self, other: Linear) -> Linear:
+    def plus(self, other: Linear[K], sign: int = 1) -> Linear[K]:
         terms = dict(self.terms)
-        for anchor, coeff in other.terms.items():
-            terms[anchor] = terms.get(anchor, Fraction(0)) + coeff
-        return Linear({a: c for a, c in terms.items() if c != 0}, self.constant + other.constant)
+        for term, coeff in other.terms.items():
+            terms[term] = terms.get(term, Fraction(0)) + sign * coeff
+        return Linear(
+            {a: c for a, c in terms.items() if c != 0}, self.constant + sign * other.constant
+        )
+
+    def minus(self, other: Linear[K]) -> Linear[K]:
+        return self.plus(other, -1)
+
+    def renamed(self, rename: Callable[[K], K2]) -> Linear[K2]:
+        """The same sum over ``rename(term)`` (terms renamed alike are added up)."""
+        out: Linear[K2] = Linear({}, self.constant)
+        for term, coeff in self.terms.items():
+            out = out.plus(Linear({rename(term): coeff}, Fraction(0)))
+        return out
+
+
+ValueOf = Callable[[Expr], Fraction]
+"""The value of a subexpression without time (a delay such as ``dur(a, f, t)``)."""
 
 
 def anchor_of(ref: Ref, context: Context) -> Anchor | None:
@@ -103,8 +126,16 @@ def anchor_of(ref: Ref, context: Context) -> Anchor | None:
     return Anchor("named", symbol.name)
 
 
-def linear(expr: Expr, context: Context) -> Linear:
-    """``expr`` as a linear sum of anchors; TimeError when it is not linear in time."""
+def _span(expr: Expr) -> Span | None:
+    return getattr(expr, "span", None)
+
+
+def linear(expr: Expr, context: Context, value: ValueOf | None = None) -> Linear[Anchor]:
+    """``expr`` as a linear sum of anchors; TimeError when it is not linear in time.
+
+    Without ``value`` the delays must be literal numbers; with it, any subexpression that
+    names no timepoint is a number given by ``value``.
+    """
     if isinstance(expr, Lit):
         if expr.kind == "bool":
             raise TimeError(expr.span, "a boolean is not a time")
@@ -114,35 +145,37 @@ def linear(expr: Expr, context: Context) -> Linear:
         if symbol is not None and symbol.kind == "duration":
             return Linear({END_ANCHOR: Fraction(1), START_ANCHOR: Fraction(-1)}, Fraction(0))
         anchor = anchor_of(expr, context)
-        if anchor is None:
+        if anchor is not None:
+            return Linear({anchor: Fraction(1)}, Fraction(0))
+        if value is None:
             raise TimeError(
                 expr.span,
                 f"'{expr.name}' in a timepoint expression: only numbers may be added to a "
                 "timepoint",
                 "delays must be literal numbers, e.g. 'start + 5'",
             )
-        return Linear({anchor: Fraction(1)}, Fraction(0))
-    if isinstance(expr, Op):
-        if expr.op == "+":
-            return linear(expr.args[0], context).plus(linear(expr.args[1], context))
-        if expr.op == "-":
-            right = linear(expr.args[1], context).scaled(Fraction(-1))
-            return linear(expr.args[0], context).plus(right)
+    elif isinstance(expr, Op) and expr.op in ("+", "-", "neg", "*", "/"):
+        forms = [linear(a, context, value) for a in expr.args]
         if expr.op == "neg":
-            return linear(expr.args[0], context).scaled(Fraction(-1))
-        if expr.op == "*":
-            left, right = linear(expr.args[0], context), linear(expr.args[1], context)
-            if not left.terms:
-                return right.scaled(left.constant)
-            if not right.terms:
-                return left.scaled(right.constant)
+            return forms[0].scaled(Fraction(-1))
+        left, right = forms
+        if expr.op in ("+", "-"):
+            return left.plus(right, 1 if expr.op == "+" else -1)
+        if expr.op == "*" and not left.terms:
+            return right.scaled(left.constant)
+        if not right.terms and (expr.op == "*" or right.constant != 0):
+            return left.scaled(right.constant if expr.op == "*" else 1 / right.constant)
         raise TimeError(expr.span, f"'{expr.op}' cannot be applied to timepoints here")
-    raise TimeError(getattr(expr, "span", None), "not a timepoint expression")
+    if value is not None and isinstance(expr, Ref | Op) and not mentions_time(expr, context):
+        return Linear({}, value(expr))
+    if isinstance(expr, Op):
+        raise TimeError(expr.span, f"'{expr.op}' cannot be applied to timepoints here")
+    raise TimeError(_span(expr), "not a timepoint expression")
 
 
-def timepoint(expr: Expr, context: Context) -> TimePoint:
+def timepoint(expr: Expr, context: Context, value: ValueOf | None = None) -> TimePoint:
     """An interval bound: one anchor plus a delay, or a number (absolute time)."""
-    form = linear(expr, context)
+    form = linear(expr, context, value)
     if not form.terms:
         return TimePoint(ORIGIN, form.constant)
     if len(form.terms) == 1:
@@ -150,10 +183,16 @@ def timepoint(expr: Expr, context: Context) -> TimePoint:
         if coeff == 1:
             return TimePoint(anchor, form.constant)
     raise TimeError(
-        getattr(expr, "span", None),
+        _span(expr),
         "a timepoint must be one timepoint plus a constant delay",
         "e.g. 'start', 'end - 2', 'end(s1) + 5' or an absolute time '10'",
     )
+
+
+def difference(expr: Op, context: Context, value: ValueOf | None = None) -> Linear[Anchor]:
+    """``left - right`` of a comparison ``left op right`` (the constraint is ``diff op 0``)."""
+    left, right = expr.args
+    return linear(left, context, value).minus(linear(right, context, value))
 
 
 ComparisonOp = Literal["<", "<=", "=="]
@@ -169,22 +208,18 @@ class TimeComparison:
     negated: bool = False
 
 
-_FLIP = {">": "<", ">=": "<="}
-
-
 def comparison(expr: Op, context: Context) -> TimeComparison:
     """``a op b`` over timepoints as ``tp1 + d op tp2`` (TimeError if not of that shape)."""
     op: str = expr.op
-    left_expr, right_expr = expr.args
-    if op in _FLIP:
-        op = _FLIP[op]
-        left_expr, right_expr = right_expr, left_expr
-    negated = False
-    if op == "!=":
-        op, negated = "==", True
-    if op not in ("<", "<=", "=="):
+    operator = OPERATORS[expr.op]
+    if not operator.is_comparison:
         raise TimeError(expr.span, f"'{expr.op}' is not a comparison")
-    diff = linear(left_expr, context).plus(linear(right_expr, context).scaled(Fraction(-1)))
+    diff = difference(expr, context)
+    if op in (">", ">="):  # a > b  <=>  b < a
+        op, diff = str(operator.mirror), diff.scaled(Fraction(-1))
+    negated = op == "!="
+    if negated:
+        op = "=="
     # diff op 0, with diff = sum(c * anchor) + k
     positive = [a for a, c in diff.terms.items() if c == 1]
     negative = [a for a, c in diff.terms.items() if c == -1]
