@@ -10,13 +10,17 @@ from typing import get_args
 
 import pytest
 import unified_planning.model as upm
+from typer.testing import CliRunner
 from unified_planning.environment import Environment
 from unified_planning.model.htn import HierarchicalProblem
 
 from tests.conftest import FIXTURES, corpus
+from toolchain import pipeline
 from toolchain.anml.parser import parse_files, parse_text
 from toolchain.chronicles.operators import OPERATORS, OpName, Value
+from toolchain.cli import app
 from toolchain.convert import Conversion, convert
+from toolchain.convert.actions import Actions
 from toolchain.convert.expressions import UP_OPERATORS
 from toolchain.diagnostics import Diagnostic, HanmlError
 
@@ -681,3 +685,101 @@ def test_every_up_anml_corpus_file_converts() -> None:
 def test_fractions_stay_exact() -> None:
     action = action_of("action a() { duration := 2.5; };", "a")
     assert action.duration.lower.constant_value() == Fraction(5, 2)
+
+
+def test_every_encoding_applied_is_listed_with_its_owner() -> None:
+    c = conv(
+        """
+type Location;
+type Vehicle;
+fluent Location loc(Vehicle v);
+fluent boolean lit;
+fluent boolean photo(Location l);
+constant Location home(Vehicle v);
+instance Location L1, L2;
+instance Vehicle u;
+action move(Vehicle v, Location t) { duration := 5; [start, end] loc(v) := t; };
+action shoot(Vehicle v, Location l) {
+  duration := 1;
+  [start] loc(v) == l;
+  when [start] lit { [end] photo(l) := true; };
+};
+task visit(Vehicle v, Location t);
+method visit_m(Vehicle v, Location t) refines visit(v, t) {
+  timepoint mid;
+  s1 : move(v, home(v));
+  s2 : shoot(v, t);
+  [all] lit;
+  end(s1) <= mid;
+  mid <= start(s2);
+};
+home(u) := L2;
+[start] loc(u) := L1;
+g : visit(u, L2);
+"""
+    )
+    assert c.encodings == [
+        "'loc': its transition effects are locked by the fluent 'in_transition_loc'",
+        "'shoot': conditional effects split into 2 variants",
+        "'shoot': its variants are the methods of the task 'shoot'",
+        "'visit_m': the timepoint 'mid' is a zero-duration marker subtask",
+        "'visit_m': a computed argument is the parameter 'arg1', bound by a constraint",
+        "'visit_m': 1 condition(s)/effect(s) over [start, end] checked by the action "
+        "'visit_m_check'",
+    ]
+
+
+# ----------------------------------------------------------- bugs are not refusals
+
+TINY = """
+type Location;
+fluent boolean at(Location l);
+instance Location L1, L2;
+action go(Location f, Location t) { duration := 2; [start] at(f); [end] at(t) := true; };
+[start] at(L1) := true;
+[end] at(L2);
+"""
+
+
+def _injected_bug(*args: object) -> None:
+    raise KeyError("injected")
+
+
+def test_a_bug_in_the_converter_propagates_as_itself(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A KeyError inside the converter is not a refusal of the user's model."""
+    monkeypatch.setattr(Actions, "_duration", _injected_bug)
+    with pytest.raises(KeyError, match="injected"):
+        conv(TINY)
+    path = tmp_path / "tiny.anml"
+    path.write_text(TINY, encoding="utf-8")
+    with pytest.raises(KeyError, match="injected"):
+        pipeline.plan([path], mode="first", timeout=30)
+
+
+def test_a_bug_in_the_converter_is_an_internal_error_for_the_cli(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(Actions, "_duration", _injected_bug)
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    monkeypatch.delenv("HANML_DEBUG", raising=False)
+    path = tmp_path / "tiny.anml"
+    path.write_text(TINY, encoding="utf-8")
+    result = CliRunner().invoke(app, ["plan", str(path), "--mode", "first"])
+    assert result.exit_code == 3, result.output
+    (log,) = (tmp_path / "state" / "hanml").glob("hanml-internal-*.log")
+    assert result.stderr.startswith("internal error: KeyError: 'injected'")
+    assert str(log) in result.stderr
+    assert "cannot express" not in result.output
+    assert f"{path}:" not in result.output  # no diagnostic points into the user's file
+    assert "in _injected_bug" in log.read_text(encoding="utf-8")
+
+
+def test_a_refusal_is_a_positioned_message_for_the_cli(tmp_path: Path) -> None:
+    path = tmp_path / "tiny.anml"
+    path.write_text(TINY.replace("[end] at(t) := true;", "[end] at(t) := true; timepoint m;"))
+    result = CliRunner().invoke(app, ["plan", str(path), "--mode", "first"])
+    assert result.exit_code == 1, result.output
+    assert f"{path}:5:" in result.output
+    assert "the timepoint 'm' in action 'go'" in result.output

@@ -36,6 +36,7 @@ from toolchain.chronicles.operators import OPERATORS, OpName, Value
 from toolchain.chronicles.scope import Context, SymbolTable, Unenumerable
 from toolchain.chronicles.timing import TimeComparison, TimeError, TimePoint, comparison
 from toolchain.chronicles.walk import mentions_time
+from toolchain.convert.refused import Refused, span_of
 from toolchain.diagnostics import Span
 
 MAX_EXPANSION = 10_000
@@ -43,16 +44,6 @@ MAX_EXPANSION = 10_000
 
 Subst = Mapping[str, FNode]
 TimeBuilder = Callable[[TimePoint, Span | None], FNode]
-
-
-class Refused(Exception):
-    """A construct the conversion cannot express: becomes a positioned Diagnostic."""
-
-    def __init__(self, span: Span | None, message: str, hint: str | None = None) -> None:
-        super().__init__(message)
-        self.span = span
-        self.message = message
-        self.hint = hint
 
 
 def _iff(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
@@ -86,11 +77,6 @@ UP_OPERATORS: dict[OpName, Callable[..., FNode]] = {
 }
 """Each operator of :data:`~toolchain.chronicles.operators.OPERATORS` as unified-planning
 builds it (operators Aries does not read rewritten into an equivalent)."""
-
-
-def span_of(node: object) -> Span | None:
-    span = getattr(node, "span", None)
-    return span if isinstance(span, Span) else None
 
 
 class Expressions:
