@@ -1,4 +1,10 @@
-"""The chronicle model: language-neutral frozen dataclasses (no lark, jinja2 or UP)."""
+"""The chronicle model and its semantics, language-neutral (no lark, jinja2 or UP).
+
+``model`` (the frozen dataclasses), ``scope`` (names, types, grounding), ``operators`` (the
+operator table), ``timing`` (linear time arithmetic), ``walk`` (what an expression
+mentions, substitution), ``printer`` (expressions in ANML notation), ``check`` and
+``typecheck`` (the semantic check).
+"""
 
 from toolchain.chronicles.model import (
     ALL,

@@ -359,9 +359,6 @@ class Domain:
     def action(self, name: str) -> Chronicle | None:
         return next((a for a in self.actions if a.name == name), None)
 
-    def methods_of(self, task: str) -> tuple[Chronicle, ...]:
-        return tuple(m for m in self.methods if m.task is not None and m.task.name == task)
-
 
 def _initial() -> Chronicle:
     return Chronicle(kind="initial", name="initial")

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from toolchain.chronicles.timing import Linear
 from toolchain.validate.semantics import Instant
 
 Window = tuple[Instant, Instant | None]
@@ -101,6 +102,15 @@ class Scheduler:
 
     def describe(self, var: int) -> str:
         return self.variables[var].describe
+
+    def evaluate(self, form: Linear[int]) -> tuple[Fraction, Fraction]:
+        """``Σ coef·var + constant`` at the current bounds, as ``(value, eps)``."""
+        total, eps = form.constant, Fraction(0)
+        for var, coef in form.terms.items():
+            instant = self.value(var)
+            total += coef * instant.value
+            eps += coef * instant.eps
+        return total, eps
 
     def edge(
         self,
