@@ -7,8 +7,7 @@ import re
 from fractions import Fraction
 from pathlib import Path
 
-from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError, fail
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail
 from toolchain.document.positions import Locator
 from toolchain.document.read import TEXT_HINT, PlanDocument, read_file, read_json
 from toolchain.plan import Plan, TimedAction

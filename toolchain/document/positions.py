@@ -8,8 +8,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
-from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError, offset_position
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, offset_position
 
 JsonPath = tuple[str | int, ...]
 LIMIT = 10

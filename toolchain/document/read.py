@@ -12,8 +12,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from toolchain.chronicles.model import Span
-from toolchain.diagnostics import Diagnostic, HanmlError, fail, read_source
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source
 from toolchain.document.positions import JsonPath, Locator, limited, path_text
 from toolchain.document.write import SCHEMA_VERSION
 from toolchain.plan import DecompositionNode, Plan, TimedAction, fmt_time

@@ -139,8 +139,9 @@ def _fraction(value: object) -> Fraction | None:
     return None
 
 
-class _Reader:
-    """Validates the parsed TOML piece by piece, keeping only the valid pieces."""
+class _Tables:
+    """Positioned, typed access to a parsed TOML document (every problem collected with its
+    key path and line), and the names declared in it so far."""
 
     def __init__(self, text: str, file: str) -> None:
         self.text = text
@@ -296,7 +297,9 @@ class _Reader:
             return None
         return (value[0], value[1]) if ok else None
 
-    # ------------------------------------------------------------------ the mission
+
+class _Reader(_Tables):
+    """Validates the mission's sections piece by piece, keeping only the valid pieces."""
 
     def mission(self, data: Table) -> Mission:
         self.table(data, (), TOP_KEYS, ("locations", "kinds", "vehicles", "objective"))

@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from toolchain import mission as mission_io
-from toolchain.chronicles.model import Model, Span
-from toolchain.diagnostics import Diagnostic, HanmlError, fail, read_source
+from toolchain.chronicles.model import Model
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source
 from toolchain.files import write_all_atomic
 from toolchain.mission import Mission
 from toolchain.pipeline.outcome import Outcome, lines
