@@ -5,8 +5,10 @@ these objects, and every later stage (check, convert, write, dump) reads them.
 
 Conventions
 -----------
-* Every element keeps the place it came from in ``span``; spans never take part in
-  equality or hashing, so two models that differ only in layout are equal.
+* Every element keeps the place it came from in ``span`` (a
+  :class:`toolchain.diagnostics.Span`, also reachable as ``model.Span`` for the front
+  ends); spans never take part in equality or hashing, so two models that differ only in
+  layout are equal.
 * Names inside expressions stay unresolved :class:`Ref` nodes (``loc(a)``, ``a``,
   ``start``, ``end(s1)``): what a name denotes (parameter, object, fluent, constant,
   timepoint) is decided by :mod:`toolchain.chronicles.scope`, the same way for every
