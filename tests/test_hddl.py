@@ -486,7 +486,7 @@ def test_requirements_are_read_off_the_written_form() -> None:
         ":existential-preconditions :hierarchy :negative-preconditions :typing)"
     )
     ordered = Network(((None, ("t",)), (None, ("t",))), True)
-    method = Method("m", (), ("t",), False, (), ((">", "?a", "1"),), ordered)
+    method = Method("m", (), False, (), ((">", "?a", "1"),), task=("t",), network=ordered)
     form = DomainForm("d", (), (), (), (), (("t", ()),), (), (method,))
     assert requirements(form) == [
         ":hierarchy",

@@ -4,6 +4,7 @@ HDDL spellings, and `hanml plan --format ipc` on a CoHoMa plan and on HDDL plans
 from __future__ import annotations
 
 from fractions import Fraction
+from pathlib import Path
 from types import SimpleNamespace
 from typing import cast
 
@@ -14,6 +15,7 @@ from tests.conftest import FIXTURES, ROOT
 from toolchain import ipc, pipeline
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError
+from toolchain.hddl.parser import parse_text as hddl_text
 from toolchain.ipc import IpcNames, check_ipc, read_ipc, write_ipc
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 
@@ -203,6 +205,23 @@ def test_hddl_spellings_come_back() -> None:
     assert names.objects_of(["full_obj", "shot_2", "unknown"]) == ["full", "shot-2", "unknown"]
     anml = IpcNames.of(pipeline.load(COHOMA))  # ANML names are written as they are
     assert anml.tasks == {} and anml.objects == {}
+
+
+def test_spellings_come_from_the_model_not_from_the_files(tmp_path: Path) -> None:
+    """The reader keeps the HDDL spellings in the model: a source file changed (or gone)
+    since changes nothing, and a model read from text has them too."""
+    copies = []
+    for source in NAMES:
+        copy = tmp_path / source.name
+        copy.write_text(source.read_text(encoding="utf-8"), encoding="utf-8")
+        copies.append(copy)
+    model = pipeline.load(copies)
+    for copy in copies:
+        copy.write_text("; nothing here any more\n", encoding="utf-8")
+    names = IpcNames.of(model)
+    assert names.task("pour_in") == "pour-in" and names.method("m_dirty") == "m-dirty"
+    text = "".join(source.read_text(encoding="utf-8") for source in NAMES)
+    assert IpcNames.of(hddl_text(text)).objects_of(["shot_2"]) == ["shot-2"]
 
 
 @pytest.mark.aries

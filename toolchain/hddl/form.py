@@ -15,6 +15,7 @@ from typing import TypeAlias
 
 __all__ = [
     "Action",
+    "Definition",
     "DomainForm",
     "Function",
     "Htn",
@@ -57,30 +58,32 @@ class Network:
 
 
 @dataclass(frozen=True)
-class Action:
-    """``:action`` (conditions are ``:precondition``) or ``:durative-action``."""
+class Definition:
+    """What an action and a method have: ``:parameters``, and either ``:precondition``
+    or, durative, ``:duration`` and ``:condition``."""
 
     name: str
     params: Params
     durative: bool
     duration: tuple[SExp, ...]
-    """The ``:duration`` conjuncts; none: ``(>= ?duration 0)``."""
+    """The ``:duration`` conjuncts; none: ``(>= ?duration 0)`` for an action, no key for a
+    method."""
     conditions: tuple[SExp, ...]
-    effects: tuple[SExp, ...]
 
 
 @dataclass(frozen=True)
-class Method:
-    """``:method`` (conditions are ``:precondition``) or ``:durative-method``."""
+class Action(Definition):
+    """``:action`` or ``:durative-action``."""
 
-    name: str
-    params: Params
-    task: SExp
-    durative: bool
-    duration: tuple[SExp, ...]
-    """The ``:duration`` conjuncts; none: no ``:duration``."""
-    conditions: tuple[SExp, ...]
-    network: Network
+    effects: tuple[SExp, ...] = ()
+
+
+@dataclass(frozen=True)
+class Method(Definition):
+    """``:method`` or ``:durative-method``: the task it refines and its network."""
+
+    task: SExp = ()
+    network: Network = Network()
 
 
 @dataclass(frozen=True)

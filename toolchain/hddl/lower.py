@@ -193,7 +193,7 @@ class Lowering(Formulas):
         else:
             conditions = [self.gd(c.expr, context, what) for c in method.conditions]
         network = self.network(method.subtasks, orderings, others, context, what)
-        return Method(name, params, call, timed, tuple(duration), tuple(conditions), network)
+        return Method(name, params, timed, tuple(duration), tuple(conditions), call, network)
 
     def network(
         self,
