@@ -98,7 +98,7 @@ class Formulas(Transformer[Token, object]):
         self.s = symbols
 
     def _span(self, meta: Meta) -> m.Span | None:
-        return self.s.span(meta)  # type: ignore[arg-type]
+        return self.s.span(meta)
 
     # -- typed variables ---------------------------------------------------------
 
@@ -164,9 +164,9 @@ class Formulas(Transformer[Token, object]):
         return m.Condition(_WHEN, expr(children[0]), self._span(meta))
 
     @v_args(meta=True)
-    def gd_compare(self, meta: Meta, children: list[object]) -> m.Expr:
+    def gd_compare(self, meta: Meta, children: list[Any]) -> m.Expr:
         op, left, right = children
-        return m.Op(_COMPARISONS[str(op)], (left, right), self._span(meta))  # type: ignore[arg-type]
+        return m.Op(_COMPARISONS[str(op)], (left, right), self._span(meta))
 
     def comp(self, children: list[Token]) -> Token:
         return children[0]
@@ -204,16 +204,16 @@ class Formulas(Transformer[Token, object]):
         return m.Ref(name, terms, span)
 
     @v_args(meta=True)
-    def f_arith(self, meta: Meta, children: list[object]) -> m.Expr:
+    def f_arith(self, meta: Meta, children: list[Any]) -> m.Expr:
         op, *args = children
-        return _chain(_ARITH[str(op)], args, self._span(meta))  # type: ignore[arg-type]
+        return _chain(_ARITH[str(op)], args, self._span(meta))
 
     @v_args(meta=True)
-    def f_minus(self, meta: Meta, children: list[object]) -> m.Expr:
+    def f_minus(self, meta: Meta, children: list[Any]) -> m.Expr:
         _, *args = children
         if len(args) == 1:
-            return m.Op("neg", (args[0],), self._span(meta))  # type: ignore[arg-type]
-        return _chain("-", args, self._span(meta))  # type: ignore[arg-type]
+            return m.Op("neg", (args[0],), self._span(meta))
+        return _chain("-", args, self._span(meta))
 
     @v_args(meta=True)
     def f_head(self, meta: Meta, children: list[Token]) -> m.Ref:
@@ -243,9 +243,9 @@ class Formulas(Transformer[Token, object]):
 
     # -- effects ------------------------------------------------------------------------
 
-    def eff_forall(self, children: list[object]) -> list[m.Effect]:
+    def eff_forall(self, children: list[Any]) -> list[m.Effect]:
         params, effects = children
-        return [replace(e, forall=params + e.forall) for e in effects]  # type: ignore
+        return [replace(e, forall=params + e.forall) for e in effects]
 
     def eff_when(self, children: list[Any]) -> list[m.Effect]:
         condition, effects = children
@@ -260,7 +260,7 @@ class Formulas(Transformer[Token, object]):
         return [m.Effect(AT_END, children[0], ":=", m.Lit(False), span=self._span(meta))]
 
     @v_args(meta=True)
-    def eff_assign(self, meta: Meta, children: list[object]) -> list[m.Effect]:
+    def eff_assign(self, meta: Meta, children: list[Any]) -> list[m.Effect]:
         op, target, value = children
         assert isinstance(op, Token) and isinstance(target, m.Ref)
         word = str(op).lower()
@@ -269,14 +269,14 @@ class Formulas(Transformer[Token, object]):
             self.s.error(self.s.span(op), f"'{op}' has no chronicle form", hint)
             return []
         span = self._span(meta)
-        return [m.Effect(AT_END, target, _EFFECT_OPS[word], value, span=span)]  # type: ignore
+        return [m.Effect(AT_END, target, _EFFECT_OPS[word], value, span=span)]
 
     def assign_op(self, children: list[Token]) -> Token:
         return children[0]
 
     # -- durative effects ------------------------------------------------------------
 
-    def daeff_timed(self, children: list[object]) -> list[m.Effect]:
+    def daeff_timed(self, children: list[Any]) -> list[m.Effect]:
         token, effects = children
         assert isinstance(token, Token)
         word = timing(token)
@@ -287,14 +287,14 @@ class Formulas(Transformer[Token, object]):
                 "continuous effects have no chronicle form",
             )
             return []
-        return at(effects, TIMINGS[word])  # type: ignore[arg-type]
+        return at(effects, TIMINGS[word])
 
-    def daeff_forall(self, children: list[object]) -> list[m.Effect]:
+    def daeff_forall(self, children: list[Any]) -> list[m.Effect]:
         return self.eff_forall(children)
 
-    def daeff_when(self, children: list[object]) -> list[m.Effect]:
+    def daeff_when(self, children: list[Any]) -> list[m.Effect]:
         conditions, effects = children
-        return [replace(e, when=(*conditions, *e.when)) for e in effects]  # type: ignore
+        return [replace(e, when=(*conditions, *e.when)) for e in effects]
 
     # -- initial facts ----------------------------------------------------------------
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields, is_dataclass
 from typing import Any
 
 from lark import Token, Tree
+from lark.tree import Meta
 
 from toolchain.chronicles import model as m
 from toolchain.diagnostics import Diagnostic
@@ -79,7 +80,7 @@ class Symbols:
 
     # -- positions and errors ----------------------------------------------------
 
-    def span(self, node: Node) -> m.Span | None:
+    def span(self, node: Node | Meta) -> m.Span | None:
         return span_of(self.file, node)
 
     def head_span(self, name: Token, tree: Tree[Token]) -> m.Span | None:
