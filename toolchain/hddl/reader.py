@@ -29,6 +29,22 @@ _SECTIONS = {
 }
 
 
+_NO_CHRONICLE_FORM: dict[str, tuple[str, str | None]] = {
+    ":constraints": (
+        "PDDL3 trajectory constraints (':constraints' in a {where}) have no chronicle form",
+        "state them as conditions of the goal or of the methods instead",
+    ),
+    ":metric": (
+        "a plan metric (':metric') has no chronicle form",
+        "remove it: hanml plans without an optimisation criterion",
+    ),
+    ":derived": ("derived predicates (':derived') have no chronicle form", None),
+}
+"""Sections the grammar reads loosely, to say that the chronicle model has no form for
+them."""
+_DOMAIN_ONLY = frozenset({":durative-action", ":action", ":method", ":task"})
+
+
 @dataclass
 class _Read:
     """What the files declared so far, in order."""
@@ -80,22 +96,10 @@ class Reader(Definitions, Interpreter[Token, None]):
     def unsupported(self, tree: Tree[Token]) -> None:
         keyword = cast(Token, tree.children[0])
         name, where, span = str(keyword).lower(), self.where, self.s.span(keyword)
-        if name == ":constraints":
-            self.s.error(
-                span,
-                f"PDDL3 trajectory constraints (':constraints' in a {where}) have no "
-                "chronicle form",
-                "state them as conditions of the goal or of the methods instead",
-            )
-        elif name == ":metric":
-            self.s.error(
-                span,
-                "a plan metric (':metric') has no chronicle form",
-                "remove it: hanml plans without an optimisation criterion",
-            )
-        elif name == ":derived":
-            self.s.error(span, "derived predicates (':derived') have no chronicle form")
-        elif name in (":durative-action", ":action", ":method", ":task") and where == "problem":
+        if name in _NO_CHRONICLE_FORM:
+            message, hint = _NO_CHRONICLE_FORM[name]
+            self.s.error(span, message.format(where=where), hint)
+        elif name in _DOMAIN_ONLY and where == "problem":
             self.s.error(span, f"'{keyword}' belongs in a domain, not in a problem")
         else:
             hint = f"the sections are {_SECTIONS[where]}"
