@@ -32,7 +32,7 @@ from toolchain.hddl.lower_formulas import (
     AT_END,
     AT_START,
     OPS,
-    Formulas,
+    FormulaLowering,
     interval_text,
     mentions,
     refuse,
@@ -107,7 +107,7 @@ def split_constraints(
     return durations, orderings, items
 
 
-class Lowering(Formulas):
+class Lowering(FormulaLowering):
     """One model's domain and problem as the HDDL form."""
 
     # -- definitions ---------------------------------------------------------------

@@ -21,7 +21,7 @@ from toolchain.diagnostics import NotExpressible
 from toolchain.hddl.form import SExp
 from toolchain.hddl.names import hddl_names
 
-__all__ = ["Formulas", "ObjectFluents", "interval_text", "mentions", "number"]
+__all__ = ["FormulaLowering", "ObjectFluents", "interval_text", "mentions", "number"]
 
 ObjectFluents = Literal["predicates", "functions"]
 _Build: TypeAlias = Callable[[m.Expr, Context], SExp]
@@ -107,7 +107,7 @@ def show_expr(expr: m.Expr) -> str:
     return show(expr, 60)
 
 
-class Formulas:
+class FormulaLowering:
     """The names and formulas of one model in HDDL (see the module's docstring)."""
 
     def __init__(self, model: m.Model, object_fluents: ObjectFluents) -> None:
