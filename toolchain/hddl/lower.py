@@ -17,6 +17,7 @@ from collections.abc import Sequence
 
 from toolchain.chronicles import model as m
 from toolchain.chronicles.scope import Context
+from toolchain.chronicles.walk import mentions, substitute
 from toolchain.hddl.form import (
     Action,
     DomainForm,
@@ -31,10 +32,12 @@ from toolchain.hddl.form import (
 from toolchain.hddl.lower_formulas import (
     AT_END,
     AT_START,
+    DURATION,
     OPS,
+    TIME,
+    TIMEPOINTS,
     FormulaLowering,
     interval_text,
-    mentions,
     refuse,
     show_expr,
 )
@@ -82,24 +85,13 @@ def _before(expr: m.Expr) -> tuple[str, str] | None:
     return None
 
 
-def _substitute(expr: m.Expr, mapping: dict[str, m.Ref]) -> m.Expr:
-    """``expr`` with the variables of ``mapping`` replaced by objects."""
-    if isinstance(expr, m.Ref):
-        if not expr.args and expr.name in mapping:
-            return mapping[expr.name]
-        return m.Ref(expr.name, tuple(_substitute(a, mapping) for a in expr.args))
-    if isinstance(expr, m.Op):
-        return m.Op(expr.op, tuple(_substitute(a, mapping) for a in expr.args))
-    return expr
-
-
 def split_constraints(
-    constraints: Sequence[m.Constraint],
+    constraints: Sequence[m.Constraint], context: Context
 ) -> tuple[list[m.Constraint], list[m.Constraint], list[m.Constraint]]:
     """Leading duration constraints, then the orderings that follow, then the rest."""
     items = list(constraints)
     durations: list[m.Constraint] = []
-    while items and mentions(items[0].expr, ("duration",)):
+    while items and mentions(items[0].expr, context, DURATION):
         durations.append(items.pop(0))
     orderings: list[m.Constraint] = []
     while items and _is_ordering(items[0].expr):
@@ -123,8 +115,8 @@ class Lowering(FormulaLowering):
         return self.table.context(chronicle)
 
     @staticmethod
-    def is_instantaneous(action: m.Chronicle) -> bool:
-        if any(mentions(c.expr, ("duration", "start", "end")) for c in action.constraints):
+    def is_instantaneous(action: m.Chronicle, context: Context) -> bool:
+        if any(mentions(c.expr, context, TIME) for c in action.constraints):
             return False
         if any(c.interval != AT_START for c in action.conditions):
             return False
@@ -142,18 +134,18 @@ class Lowering(FormulaLowering):
             raise refuse(f"{what} has subtasks: HDDL actions have none")
         name = self.names.name("action", action.name)
         params = self.params(action.params, what)
-        if self.is_instantaneous(action):
+        if self.is_instantaneous(action, context):
             conditions = [self.gd(c.expr, context, what) for c in action.constraints]
             conditions += [self.gd(c.expr, context, what) for c in action.conditions]
             effects = self.effect_items(action, context, what, durative=False)
             return Action(name, params, False, (), tuple(conditions), tuple(effects))
-        durations = [c for c in action.constraints if mentions(c.expr, ("duration",))]
+        durations = [c for c in action.constraints if mentions(c.expr, context, DURATION)]
         duration = [self.gd(c.expr, context, what) for c in durations]
         conditions = []
         for constraint in action.constraints:
             if constraint in durations:
                 continue
-            if mentions(constraint.expr, ("start", "end")):
+            if mentions(constraint.expr, context, TIMEPOINTS):
                 raise refuse(
                     f"{what}: the constraint '{show_expr(constraint.expr)}' has no HDDL 2.1 form"
                 )
@@ -168,12 +160,12 @@ class Lowering(FormulaLowering):
         context = self.chronicle_context(method, what)
         if method.effects:
             raise refuse(f"{what} has effects: HDDL methods have none")
-        durations, orderings, others = split_constraints(method.constraints)
+        durations, orderings, others = split_constraints(method.constraints, context)
         timed = (
             bool(durations)
             or any(c.interval != AT_START for c in method.conditions)
             or any(_before(c.expr) is None for c in orderings)
-            or any(mentions(c.expr, ("start", "end", "duration")) for c in others)
+            or any(mentions(c.expr, context, TIME) for c in others)
         )
         name = self.names.name("method", method.name)
         params = self.params(method.params, what)
@@ -225,7 +217,7 @@ class Lowering(FormulaLowering):
         for constraint in others:
             if _is_ordering(constraint.expr):
                 constraints.append(self.timing(constraint, context, what))
-            elif mentions(constraint.expr, ("start", "end")):
+            elif mentions(constraint.expr, context, TIMEPOINTS):
                 raise refuse(
                     f"{what}: the constraint '{show_expr(constraint.expr)}' has no HDDL 2.1 form"
                 )
@@ -290,7 +282,7 @@ class Lowering(FormulaLowering):
         if init.timepoints:
             raise refuse(f"{what}: named timepoints have no HDDL form")
         objects = self.objects(model.problem.objects)
-        durations, orderings, others = split_constraints(init.constraints)
+        durations, orderings, others = split_constraints(init.constraints, context)
         if durations:
             raise refuse(f"{what}: a constraint on the duration of the problem has no HDDL form")
         htn = None
@@ -332,22 +324,23 @@ class Lowering(FormulaLowering):
         out = []
         for args in self.groundings(m.StateVar("forall", effect.forall, m.BoolType())):
             mapping = {p.name: a for p, a in zip(effect.forall, args, strict=True)}
-            target = _substitute(effect.target, mapping)
+            target = substitute(effect.target, mapping)
             assert isinstance(target, m.Ref)
-            value = _substitute(effect.value, mapping)
+            value = substitute(effect.value, mapping)
             out.append(m.Effect(effect.interval, target, effect.op, value))
         return out
 
     def groundings(self, var: m.StateVar) -> list[tuple[m.Ref, ...]]:
-        pools = []
+        """Every tuple of objects ``var``'s parameters range over (HDDL grounds nothing
+        else)."""
         for param in var.params:
             if not isinstance(param.type, m.ObjectType):
                 raise refuse(
                     f"'{var.name}': a parameter of type {param.type} cannot be "
                     "grounded over objects"
                 )
-            pools.append([m.Ref(o.name) for o in self.table.objects_of(param.type.name)])
-        return [tuple(args) for args in itertools.product(*pools)]
+        names = [p.name for p in var.params]
+        return [tuple(m.Ref(str(b[n])) for n in names) for b in self.table.groundings(var.params)]
 
     def defaults(self, context: Context) -> list[SExp]:
         """The default values HDDL's closed world does not give: every grounding the

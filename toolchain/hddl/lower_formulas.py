@@ -10,18 +10,27 @@ arguments of another is a fresh variable bound by ``exists``.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import Literal, TypeAlias
 
 from toolchain.chronicles import model as m
-from toolchain.chronicles.check import show
-from toolchain.chronicles.scope import Context, SymbolTable, type_of
+from toolchain.chronicles.printer import decimal, show
+from toolchain.chronicles.scope import Context, SymbolKind, SymbolTable, type_of
+from toolchain.chronicles.walk import mentions_fluent
 from toolchain.diagnostics import NotExpressible
 from toolchain.hddl.form import SExp
 from toolchain.hddl.names import hddl_names
 
-__all__ = ["FormulaLowering", "ObjectFluents", "interval_text", "mentions", "number"]
+__all__ = [
+    "DURATION",
+    "TIME",
+    "TIMEPOINTS",
+    "FormulaLowering",
+    "ObjectFluents",
+    "interval_text",
+    "number",
+]
 
 ObjectFluents = Literal["predicates", "functions"]
 _Build: TypeAlias = Callable[[m.Expr, Context], SExp]
@@ -40,23 +49,8 @@ def number(value: int | Fraction) -> str:
     """A number as HDDL reads it back to the same value (``0.25``; ``(/ 1.0 3.0)``)."""
     if isinstance(value, int):
         return str(value)
-    if value.denominator == 1:
-        return f"{value.numerator}.0"
-    den = value.denominator
-    twos = fives = 0
-    while den % 2 == 0:
-        den //= 2
-        twos += 1
-    while den % 5 == 0:
-        den //= 5
-        fives += 1
-    if den != 1:
-        return f"(/ {value.numerator}.0 {value.denominator}.0)"
-    digits = max(twos, fives)
-    scaled = value * 10**digits
-    sign = "-" if scaled < 0 else ""
-    text = str(abs(scaled.numerator)).rjust(digits + 1, "0")
-    return f"{sign}{text[:-digits]}.{text[-digits:]}"
+    text = decimal(value)
+    return f"(/ {value.numerator}.0 {value.denominator}.0)" if text is None else text
 
 
 def _flatten(op: str, expr: m.Expr) -> list[m.Expr]:
@@ -66,19 +60,9 @@ def _flatten(op: str, expr: m.Expr) -> list[m.Expr]:
     return [expr]
 
 
-def mentions(expr: m.Expr, names: Iterable[str]) -> bool:
-    wanted = set(names)
-
-    def walk(node: m.Expr) -> bool:
-        if isinstance(node, m.Ref):
-            return node.name in wanted or any(walk(a) for a in node.args)
-        if isinstance(node, m.Op):
-            return any(walk(a) for a in node.args)
-        if isinstance(node, m.Quant):
-            return any(walk(a) for a in node.body)
-        return False
-
-    return walk(expr)
+DURATION: frozenset[SymbolKind] = frozenset({"duration"})
+TIMEPOINTS: frozenset[SymbolKind] = frozenset({"timepoint"})
+TIME = DURATION | TIMEPOINTS
 
 
 def _conjunction(items: Sequence[SExp]) -> SExp:
@@ -338,20 +322,6 @@ class FormulaLowering:
         parts.append(build(inner, bound))
         return ("exists", self.variables([p for p, _ in bindings], what), ("and", *parts))
 
-    def dynamic(self, expr: m.Expr, context: Context) -> bool:
-        """Does ``expr`` read a fluent (a state variable that can change)?"""
-        if isinstance(expr, m.Ref):
-            symbol = context.resolve(expr)
-            if symbol is not None and symbol.kind == "fluent":
-                return True
-            return any(self.dynamic(a, context) for a in expr.args)
-        if isinstance(expr, m.Op):
-            return any(self.dynamic(a, context) for a in expr.args)
-        if isinstance(expr, m.Quant):
-            inner = context.bind(expr.params)
-            return any(self.dynamic(b, inner) for b in expr.body)
-        return False
-
     def timed_condition(self, condition: m.Condition, context: Context, what: str) -> list[SExp]:
         interval = condition.interval
         text = self.gd(condition.expr, context, what)
@@ -360,7 +330,7 @@ class FormulaLowering:
         if interval == AT_END:
             return [("at end", text)]
         if interval.start == m.START and interval.end == m.END:
-            if not self.dynamic(condition.expr, context):
+            if not mentions_fluent(condition.expr, context):
                 return [("at start", text)]
             out: list[SExp] = [] if interval.left_open else [("at start", text)]
             out.append(("over all", text))

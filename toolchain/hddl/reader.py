@@ -9,7 +9,7 @@ with placeholder names; :mod:`.symbols` gives them their model names.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import cast
+from typing import Any, Literal, cast
 
 from lark import Token, Tree
 from lark.visitors import Interpreter
@@ -237,17 +237,14 @@ class Reader(Definitions, Interpreter[Token, None]):
                 )
             conditions = self.read_key(keys, "condition")
             effects = self.read_key(keys, "da_effect_key")
-        action = m.Chronicle(
-            kind="action",
-            name=self.s.symbol("action", name),
+        self.define(
+            "action",
+            name,
             params=params,
             constraints=tuple(constraints),
             conditions=tuple(conditions),
             effects=tuple(effects),
-            span=self.s.span(name),
         )
-        self.out.actions.append(action)
-        self.s.durative = False
 
     def method(self, tree: Tree[Token]) -> None:
         self.chronicle_of_method(tree, durative=False)
@@ -264,17 +261,22 @@ class Reader(Definitions, Interpreter[Token, None]):
         else:
             hint = "add e.g. ':task (deliver ?p ?l)'"
             self.s.error(self.s.span(name), f"method '{name}' has no ':task'", hint)
-        method = m.Chronicle(
-            kind="method",
-            name=self.s.symbol("method", name),
+        self.define(
+            "method",
+            name,
             params=network.params,
             task=task,
             constraints=network.ordered_constraints(),
             conditions=tuple(network.conditions),
             subtasks=tuple(network.subtasks),
-            span=self.s.span(name),
         )
-        self.out.methods.append(method)
+
+    def define(self, kind: Literal["action", "method"], name: Token, **parts: Any) -> None:
+        """The chronicle of an action or a method, once its keys are read; its scope closes."""
+        chronicle = m.Chronicle(
+            kind=kind, name=self.s.symbol(kind, name), span=self.s.span(name), **parts
+        )
+        (self.out.actions if kind == "action" else self.out.methods).append(chronicle)
         self.s.durative = False
 
     # -- the problem ----------------------------------------------------------------------
