@@ -197,11 +197,11 @@ class Formulas(Transformer[Token, object]):
         """``(name term...)``: the span is from the name to the closing parenthesis."""
         name = self.s.symbol(namespace, head)
         terms = tuple(self.s.term(t) for t in args)
-        start, whole = self.s.span(head), self._span(meta)
-        span = start or whole
-        if start is not None and whole is not None:
-            span = m.Span(start.file, start.line, start.column, whole.end_line, whole.end_column)
-        return m.Ref(name, terms, span)
+        if head.line is not None and not getattr(meta, "empty", True):
+            column = head.column or 1
+            span = m.Span(self.s.file, head.line, column, meta.end_line, meta.end_column)
+            return m.Ref(name, terms, span)
+        return m.Ref(name, terms, self.s.span(head) or self._span(meta))
 
     @v_args(meta=True)
     def f_arith(self, meta: Meta, children: list[Any]) -> m.Expr:
@@ -297,6 +297,10 @@ class Formulas(Transformer[Token, object]):
         return [replace(e, when=(*conditions, *e.when)) for e in effects]
 
     # -- initial facts ----------------------------------------------------------------
+
+    def init(self, children: list[m.Effect]) -> list[m.Effect]:
+        """``(:init fact...)``: the facts, in order."""
+        return children
 
     @v_args(meta=True)
     def init_atom(self, meta: Meta, children: list[Token]) -> m.Effect:

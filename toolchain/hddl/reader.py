@@ -282,7 +282,7 @@ class Reader(Definitions, Interpreter[Token, None]):
     # -- the problem ----------------------------------------------------------------------
 
     def init(self, tree: Tree[Token]) -> None:
-        self.out.init.extend(self.formula(element) for element in tree.children)
+        self.out.init.extend(self.formula(tree))
 
     def goal(self, tree: Tree[Token]) -> None:
         self.s.new_scope(problem=True)

@@ -81,14 +81,11 @@ class Symbols:
     # -- positions and errors ----------------------------------------------------
 
     def span(self, node: Node | Meta) -> m.Span | None:
+        if isinstance(node, Token) and node.line is not None:  # the common case, first
+            column = node.column or 1
+            end = node.end_column or column
+            return m.Span(self.file, node.line, column, node.end_line or node.line, end)
         return span_of(self.file, node)
-
-    def head_span(self, name: Token, tree: Tree[Token]) -> m.Span | None:
-        """From a name to the end of its ``( ... )``: where a caret under the name goes."""
-        start, whole = self.span(name), self.span(tree)
-        if start is None or whole is None:
-            return start or whole
-        return m.Span(self.file, start.line, start.column, whole.end_line, whole.end_column)
 
     def error(self, span: m.Span | None, message: str, hint: str | None = None) -> None:
         self.diagnostics.append(Diagnostic(span, message, hint))
@@ -109,9 +106,11 @@ class Symbols:
 
     def var(self, token: Token) -> m.Ref:
         text = str(token)[1:]
-        span = self.span(token)
-        if span is not None:  # without the '?'
-            span = m.Span(span.file, span.line, span.column + 1, span.end_line, span.end_column)
+        span = None
+        if token.line is not None:  # without the '?'
+            column = (token.column or 1) + 1
+            end = token.end_column or column - 1
+            span = m.Span(self.file, token.line, column, token.end_line or token.line, end)
         if self.durative and text.lower() == "duration":
             return m.Ref("duration", (), span)
         key = text.lower()
@@ -267,41 +266,55 @@ class Symbols:
 
 # ------------------------------------------------------------------------ rewriting
 
-_Rewrite = Callable[[Any, dict[str, str]], Any]
-_REWRITERS: dict[type, _Rewrite] = {}
+_Fields = Callable[[Any, "_Rewriting"], Any]
+_FIELDS: dict[type, _Fields] = {}
 
 
 def rewrite(node: Any, names: dict[str, str]) -> Any:
     """``node`` with every placeholder replaced by its model name (a name that got
     none, a label written only in an ordering, is its key). A node without placeholders
-    is returned as it is."""
-    if isinstance(node, str):
-        if node.startswith("\0"):
-            name = names.get(node)
-            return sanitize(key_of(node)) if name is None else name
-        return node
-    if isinstance(node, tuple):
-        items = tuple(rewrite(item, names) for item in node)
-        return node if all(a is b for a, b in zip(items, node, strict=True)) else items
-    rewriter = _REWRITERS.get(type(node))
-    if rewriter is None:
-        rewriter = _REWRITERS[type(node)] = _rewriter(type(node))
-    return rewriter(node, names)
+    is returned as it is, and a node met twice (``[start]``, shared by every condition
+    at the start) is rewritten once."""
+    return _Rewriting(names)(node)
 
 
-def _rewriter(cls: type) -> _Rewrite:
+class _Rewriting:
+    def __init__(self, names: dict[str, str]) -> None:
+        self.names = names
+        self.done: dict[int, Any] = {}  # id of a node of the model read → its rewrite
+
+    def __call__(self, node: Any) -> Any:
+        if isinstance(node, str):
+            if node.startswith("\0"):
+                name = self.names.get(node)
+                return sanitize(key_of(node)) if name is None else name
+            return node
+        if isinstance(node, tuple):
+            items = tuple(self(item) for item in node)
+            return node if all(a is b for a, b in zip(items, node, strict=True)) else items
+        done = self.done.get(id(node))
+        if done is None:
+            rewriter = _FIELDS.get(type(node))
+            if rewriter is None:
+                rewriter = _FIELDS[type(node)] = _fields(type(node))
+            done = self.done[id(node)] = rewriter(node, self)
+        return done
+
+
+def _fields(cls: type) -> _Fields:
     """The rewrite of one dataclass: its fields but spans (one function per class)."""
     if not is_dataclass(cls) or cls is m.Span:
-        return lambda node, names: node
+        return lambda node, rewrite: node
     names_of = [f.name for f in fields(cls) if f.init and f.name != "span"]
+    has_span = "span" in cls.__dataclass_fields__
 
-    def rewrite_fields(node: Any, names: dict[str, str]) -> Any:
-        values = {f: getattr(node, f) for f in names_of}
-        changed = {f: new for f, v in values.items() if (new := rewrite(v, names)) is not v}
-        if not changed:
+    def rewrite_fields(node: Any, rewrite: _Rewriting) -> Any:
+        old = [getattr(node, f) for f in names_of]
+        new = [rewrite(v) for v in old]
+        if all(a is b for a, b in zip(new, old, strict=True)):
             return node
-        kwargs = {**values, **changed}
-        if "span" in cls.__dataclass_fields__:
+        kwargs = dict(zip(names_of, new, strict=True))
+        if has_span:
             kwargs["span"] = node.span
         return cls(**kwargs)
 
