@@ -829,12 +829,17 @@ def test_mutated_plans_are_rejected_unless_still_valid(
     mutated = mutate(step1.plan, *edit)
     ours = check_plan(step1.model, mutated)
     flat = check_plan(step1.model, replace(mutated, decomposition=()))
+    from unified_planning.exceptions import UPTypeError, UPUsageError
+
     try:
         theirs = up_verdict(
             step1_conversion, up_plan(step1_conversion, mutated), "up_time_triggered_validator"
         )
         up_valid = theirs[0] == "VALID"
-    except Exception:  # UP refuses the action instance itself (e.g. a walk by a UAV)
+    except UPTypeError:  # UP refuses the action instance itself (e.g. a walk by a UAV)
+        up_valid = False
+    except UPUsageError as err:  # its validator has no duration for a move off the edges
+        assert "does not have a value for the value" in str(err), err
         up_valid = False
     if ours.valid:
         assert up_valid, f"{edit}: we accept, UP rejects"
