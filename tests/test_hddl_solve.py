@@ -75,11 +75,14 @@ UNSOLVED = {
     "2020-to-Blocksworld-HPDDL": "no plan within 60 s",
     "2020-to-Logistics-Learned-ECAI-16": "no plan within 60 s",
     "2020-to-Minecraft-Player": "no plan within 60 s",
-    "2020-to-Minecraft-Regular": "at the limit: solved once in 57 s, no plan within 60 s once",
     "2020-to-Multiarm-Blocksworld": "no plan within 60 s",
     "2020-to-Woodworking": "Aries: no plan exists (an atom deleted and added by one action "
     "is a conflict in the chronicle model, not 'add wins' as in PDDL)",
 }
+
+TIMEOUT = {"2020-to-Minecraft-Regular": 150}
+"""Seconds, where 60 is not enough: Minecraft-Regular was solved in 57 s and in 70 s, and
+timed out at 60 s (a strict expected failure at 60 s would fail whenever it is lucky)."""
 
 SLOW_TO_CONVERT = {"2020-to-Minecraft-Player"}
 """Its 190 KB problem takes the ANML parser over 10 s."""
@@ -341,7 +344,8 @@ def test_plan_reads_hddl_and_instantaneous_actions_take_no_time() -> None:
 @pytest.mark.parametrize("name", [_solve_param(n) for n in IPC2020])
 def test_ipc2020_domain_solves(name: str) -> None:
     files = _instance(name)
-    args = ["plan", *map(str, files), "--mode", "first", "--timeout", "60", "-q"]
+    timeout = str(TIMEOUT.get(name, 60))
+    args = ["plan", *map(str, files), "--mode", "first", "--timeout", timeout, "-q"]
     result = runner.invoke(app, [*args, "--format", "ipc"])
     assert result.exit_code == 0, result.output
     text = result.stdout
