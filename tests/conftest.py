@@ -6,8 +6,9 @@ Markers (registered in pyproject.toml; ``--strict-markers`` refuses any other):
 * ``slow``: deselected unless ``--slow`` is given (``make test-slow``). The default run keeps
   one of each kind of slow thing; the rest is here.
 * ``aries``: the test runs the real Aries (a solve, or aries-val), itself or through a
-  fixture. ``-m "not aries"`` runs everything else in seconds. A test that starts Aries
-  without the marker fails, so the marker cannot go stale.
+  fixture. ``-m "not aries"`` runs everything else. A test that starts up-aries's binary
+  without the marker fails, so the marker cannot go stale; a wrapper script that runs the
+  binary itself is not seen, and its tests carry the marker by hand.
 
 Hypothesis: profile ``ci`` (derandomized, no deadline, no example database) when ``CI`` is
 set, else ``dev`` (random, no deadline); ``HYPOTHESIS_PROFILE`` chooses another.

@@ -186,6 +186,7 @@ def test_timeout_without_a_plan() -> None:
     assert result.elapsed < 8
 
 
+@pytest.mark.aries  # the real Aries, behind a wrapper the harness does not see
 def test_the_watchdog_stops_an_aries_that_ignores_its_time_limit(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -221,6 +222,7 @@ def test_a_crash_at_start_quotes_the_panic(tmp_path: Path) -> None:
     assert "injected" in message
 
 
+@pytest.mark.aries  # the real Aries, behind a wrapper the harness does not see
 def test_a_crash_while_solving_quotes_the_panic(tmp_path: Path) -> None:
     # the fake serves with the real Aries, then dies with a panic in the middle of the solve
     exe = fake_executable(
