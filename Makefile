@@ -33,7 +33,7 @@ plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
 test: lint ## lint, then the test suite without the tests marked slow (SLOW=1: with them)
 	$(VENV)/bin/pytest $(if $(SLOW),--slow)
 
-test-slow: ## lint, then the whole test suite, slow tests included (~15 min)
+test-slow: ## lint, then the whole test suite, slow tests included (about 10 min)
 	$(MAKE) test SLOW=1
 
 domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the templates
