@@ -246,6 +246,44 @@ def test_a_crash_while_solving_quotes_the_panic(tmp_path: Path) -> None:
     assert info.value.diagnostics[0].hint is not None and "log" in info.value.diagnostics[0].hint
 
 
+@pytest.mark.aries  # the real Aries, behind a wrapper the harness does not see
+def test_the_known_aries_race_is_run_again(tmp_path: Path) -> None:
+    # the fake panics as Aries 0.5's STN race does, on its first run only; then it is Aries
+    count = tmp_path / "runs"
+    exe = fake_executable(
+        tmp_path,
+        "racy-aries",
+        "#!/bin/sh\n"
+        f'n=$(cat "{count}" 2>/dev/null || echo 0); echo $((n + 1)) > "{count}"\n'
+        'if [ "$n" -eq 0 ]; then\n'
+        "  echo \"thread '<unnamed>' panicked at crates/planning/src/stn/theory.rs:549:9:\"\n"
+        "  echo 'inactive constraint'\n"
+        "  exit 101\n"
+        "fi\n"
+        f'exec "{aries_binary()}" "$@"\n',
+    )
+    result = solve(load("flat"), mode="first", timeout=20, executable=exe)
+    assert result.plan is not None and result.status == "solved"
+    assert len(result.crashes) == 1 and "inactive constraint" in result.crashes[0]
+    assert count.read_text().strip() == "2"
+
+
+def test_another_panic_is_not_run_again(tmp_path: Path) -> None:
+    count = tmp_path / "runs"
+    exe = fake_executable(
+        tmp_path,
+        "panicking-aries",
+        "#!/bin/sh\n"
+        f'n=$(cat "{count}" 2>/dev/null || echo 0); echo $((n + 1)) > "{count}"\n'
+        "echo \"thread 'main' panicked at src/bin/server.rs:12:9:\"\n"
+        "exit 101\n",
+    )
+    with pytest.raises(HanmlError) as info:
+        solve(load("flat"), mode="first", timeout=5, executable=exe)
+    assert info.value.exit_code == EXIT_CRASH
+    assert count.read_text().strip() == "1"
+
+
 @pytest.mark.aries
 def test_a_real_aries_panic_is_reported() -> None:
     # up-aries 0.5 panics on a numeric condition over an interval

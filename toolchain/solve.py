@@ -59,6 +59,14 @@ WATCHDOG_GRACE = 5.0
 """Aries does not always stop at its time limit (a deep ``aries-opt`` encoding was measured
 running 80 s on a 20 s limit): its process is killed this long (plus 10%) after it."""
 
+CRASH_RETRIES = 2
+"""Aries 0.5 sometimes panics in its temporal network (``stn/theory.rs:549``, "inactive
+constraint", while explaining a conflict): a race between its search threads, measured in 2 of
+90 step-1 solves with three solves at once and 0 of 30 on an idle machine. A run that crashed
+with that panic (:data:`RACES`) is started again, at most this many times, within what is left
+of the time limit; after that the crash is reported (exit 6), or, when a plan was already
+found, that plan comes back unproven. Any other panic is reported at once."""
+
 EXECUTABLE_ENV = "HANML_ARIES_EXECUTABLE"
 """An Aries executable to use instead of the one shipped with up-aries (fault injection)."""
 
@@ -87,6 +95,10 @@ class SolveResult:
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
     up_plan: Any = field(default=None, repr=False, compare=False)
     """The unified-planning plan behind ``plan`` (for UP's and Aries's own validators)."""
+    crashes: tuple[str, ...] = ()
+    """The panics of Aries runs that were started again (:data:`CRASH_RETRIES`)."""
+    final_crash: bool = False
+    """The last run crashed too: ``plan`` is the best found before, not proven."""
 
     @property
     def exit_code(self) -> int:
@@ -191,17 +203,50 @@ def solve(
     if min_depth is not None and "min_depth" not in params:
         params["min_depth"] = min_depth
     run = _Run(conversion, mode, timeout, depth, on_plan, log)
-    started = time.monotonic()
+    run.started = started = time.monotonic()
+    crashes: list[str] = []
+    while True:
+        left = None if timeout is None else timeout - (time.monotonic() - started)
+        try:
+            _attempt(run, params, left, append=bool(crashes))
+        except HanmlError as error:
+            out_of_time = timeout is not None and timeout - (time.monotonic() - started) < 1.0
+            message = error.diagnostics[0].message
+            if error.exit_code != EXIT_CRASH or out_of_time or not _is_race(message):
+                raise
+            crashes.append(message)
+            if len(crashes) <= CRASH_RETRIES:
+                continue  # Aries's nondeterministic panic: run the search again
+            if run.best is None:
+                raise
+            run.final_status = "CRASHED"  # keep the best plan found, not proven
+        break
+    return run.result(time.monotonic() - started, tuple(crashes))
+
+
+RACES = ("stn/theory.rs", "inactive constraint")
+"""What the panic of the known race (:data:`CRASH_RETRIES`) says; other panics are final."""
+
+
+def _is_race(message: str) -> bool:
+    return any(marker in message for marker in RACES)
+
+
+def _attempt(run: _Run, params: dict[str, Any], timeout: float | None, append: bool) -> None:
+    """One Aries run within ``timeout`` seconds; its output goes to the run's log (appended
+    after a crash, so that the panic stays in it)."""
+    run.timeout = timeout
     watchdog = _Watchdog(None if timeout is None else timeout * 1.1 + WATCHDOG_GRACE)
+    attempt_started = time.monotonic()
     try:
         with (
-            open(log, "w", encoding="utf-8") as stream,
+            open(run.log, "a" if append else "w", encoding="utf-8") as stream,
             _aries_environment(),
             watchdog,
         ):
             run.stream = stream
-            run.started = started
-            if mode == "anytime":
+            run.final_status = ""
+            if run.mode == "anytime":
                 run.anytime(params)
             else:
                 run.oneshot(params)
@@ -209,11 +254,9 @@ def solve(
         raise
     except Exception as err:  # gRPC errors, UP errors: the engine failed
         if not watchdog.fired:
-            raise _engine_failure(
-                err, log, started_at=time.time() - (time.monotonic() - started)
-            ) from err
+            since = time.time() - (time.monotonic() - attempt_started)
+            raise _engine_failure(err, run.log, started_at=since) from err
         run.final_status = "TIMEOUT"
-    return run.result(time.monotonic() - started)
 
 
 class _Watchdog:
@@ -322,7 +365,7 @@ class _Run:
                 self._offer(result)
                 _check_engine_error(result, self.log)
 
-    def result(self, elapsed: float) -> SolveResult:
+    def result(self, elapsed: float, crashes: tuple[str, ...] = ()) -> SolveResult:
         final = self.final_status
         # at a fixed depth, a search that ends with a plan and no timeout has exhausted it
         proven = final == "SOLVED_OPTIMALLY" or (
@@ -353,6 +396,8 @@ class _Run:
             timed_out=timed_out,
             improvements=list(self.improvements),
             up_plan=self.best_up,
+            crashes=crashes,
+            final_crash=final == "CRASHED",
         )
 
 

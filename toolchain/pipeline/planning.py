@@ -142,6 +142,8 @@ def _verdict(result: SolveResult) -> str:
         return "optimal" + (f" within depth {result.depth}" if result.depth is not None else "")
     if result.timed_out:
         return "best plan within the time limit; optimality not proven"
+    if result.final_crash:
+        return "best plan before Aries crashed; optimality not proven"
     return "a plan; optimality not proven"
 
 
