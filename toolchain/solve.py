@@ -232,6 +232,15 @@ def _is_race(message: str) -> bool:
     return any(marker in message for marker in RACES)
 
 
+def _engine_errors() -> tuple[type[Exception], ...]:
+    """What a failing Aries raises through up-aries: gRPC errors (the process died or
+    refused), UP's exception (no connection), OS errors (no executable)."""
+    import grpc
+    from unified_planning.exceptions import UPException
+
+    return (grpc.RpcError, UPException, OSError)
+
+
 def _attempt(run: _Run, params: dict[str, Any], timeout: float | None, append: bool) -> None:
     """One Aries run within ``timeout`` seconds; its output goes to the run's log (appended
     after a crash, so that the panic stays in it)."""
@@ -252,7 +261,7 @@ def _attempt(run: _Run, params: dict[str, Any], timeout: float | None, append: b
                 run.oneshot(params)
     except HanmlError:
         raise
-    except Exception as err:  # gRPC errors, UP errors: the engine failed
+    except _engine_errors() as err:  # the engine failed (any other exception is a bug of ours)
         if not watchdog.fired:
             since = time.time() - (time.monotonic() - attempt_started)
             raise _engine_failure(err, run.log, started_at=since) from err
