@@ -16,7 +16,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.conftest import FIXTURES, ROOT
-from toolchain import __version__, pipeline
+from toolchain import __version__, cli, pipeline
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError, fail
 from toolchain.pipeline import Outcome
@@ -124,6 +124,7 @@ def test_plan_passes_its_options_on(calls: Calls) -> None:
         "timeout": 7.5,
         "max_depth": 4,
         "on_plan": None,  # -q, and stderr is not a terminal here anyway
+        "started": cli.STARTED,  # the time limit counts from the command's start
     }
     defaults = runner.invoke(app, ["plan", "m.toml"])
     assert defaults.exit_code == 0
@@ -133,7 +134,36 @@ def test_plan_passes_its_options_on(calls: Calls) -> None:
         "timeout": None,
         "max_depth": None,
         "on_plan": None,
+        "started": cli.STARTED,
     }
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--timeout", "-5"], "--timeout -5: a number of seconds above 0"),
+        (["--timeout", "nan"], "--timeout nan: a number of seconds above 0"),
+        (["--timeout", "inf"], "--timeout inf: a number of seconds above 0"),
+        (["--timeout", "0"], "--timeout 0: a number of seconds above 0"),
+        (
+            ["--timeout", "1e300"],
+            "--timeout 1e+300: a number of seconds above 0 and at most 1000000",
+        ),
+        (["--max-depth", "-1"], "--max-depth -1: a whole number from 0 to 10000"),
+        (["--max-depth", "99999999999"], "--max-depth 99999999999: a whole number"),
+        (["--mode", "bogus"], "--mode 'bogus': choose first, optimal or anytime"),
+        (["--model", "bogus"], "unknown model 'bogus'"),
+    ],
+)
+@pytest.mark.parametrize("command", ["plan", "replan"])
+def test_bad_solving_values_fail_at_once(
+    calls: Calls, options: list[str], message: str, command: str
+) -> None:
+    args = ["m.toml"] if command == "plan" else ["m.toml", "e.toml", "-o", "n.toml"]
+    result = runner.invoke(app, [command, *args, *options])
+    assert result.exit_code == 1, result.output
+    assert result.stdout == "" and f"error: {message}" in result.stderr
+    assert [call for call in calls if call[0] != "model_name"] == []
 
 
 def test_an_outcome_is_printed_as_it_says(monkeypatch: pytest.MonkeyPatch, calls: Calls) -> None:

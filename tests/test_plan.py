@@ -248,4 +248,6 @@ def test_bad_arguments_are_clear_errors() -> None:
     result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--model", "fancy"])
     assert result.exit_code == 1 and "unknown model 'fancy'" in result.output
     result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--mode", "fast"])
-    assert result.exit_code == 1 and "unknown solving mode 'fast'" in result.output
+    assert (
+        result.exit_code == 1 and "--mode 'fast': choose first, optimal or anytime" in result.output
+    )

@@ -196,7 +196,7 @@ def test_the_watchdog_stops_an_aries_that_ignores_its_time_limit(
         "frozen-aries",
         f'#!/bin/sh\n(sleep 0.5; kill -STOP $$) &\nexec "{aries_binary()}" "$@"\n',
     )
-    monkeypatch.setattr(solving, "WATCHDOG_GRACE", 0.5)
+    monkeypatch.setattr(solving, "KILL_GRACE", 0.5)
     result = solve(load("unreachable"), mode="first", timeout=1, executable=exe)
     assert result.status == "timeout" and result.exit_code == EXIT_TIMEOUT
     assert result.elapsed < 6

@@ -642,8 +642,10 @@ def up_plan(conversion: Conversion, plan: Plan) -> Any:
 
 
 def up_verdict(conversion: Conversion, plan: Any, validator: str) -> tuple[str, list[str]]:
+    from toolchain.aries_process import AriesProcesses  # no aries-PORT.* log left behind
+
     env = conversion.problem.environment
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), AriesProcesses(None):
         warnings.simplefilter("ignore")
         with env.factory.PlanValidator(name=validator) as engine:
             result = engine.validate(conversion.problem, plan)

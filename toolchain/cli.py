@@ -2,28 +2,68 @@
 
 from __future__ import annotations
 
+import math
 import os
+import signal
 import sys
 import tempfile
+import time
 import traceback
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from fractions import Fraction
 from functools import wraps
 from pathlib import Path
-from typing import Annotated, ParamSpec, TypeVar
+from typing import Annotated, Any, ParamSpec, TypeVar
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 from toolchain import __version__, pipeline
 from toolchain.diagnostics import HanmlError, render_all
 
+STARTED = time.monotonic()
+"""When the command started (set again by every invocation): ``plan --timeout`` counts from
+here, reading included."""
+
+EXIT_CODES = (
+    "Exit codes: 0 done; 1 bad input (a positioned error), or an invalid plan (validate); "
+    "2 a usage error (an unknown option); 3 an internal error (a bug in hanml: the message "
+    "names a log); 4 no plan exists (within the depth bound); 5 no plan found within the "
+    "time limit; 6 Aries crashed; 7 Aries refused the problem; 8 the planner's plan failed "
+    "the independent validator; 130 interrupted (Ctrl-C); 129, 143 ended by SIGHUP, SIGTERM "
+    "(Aries ends with hanml)."
+)
+
+
+def _plain_flags(command: TyperCommand | TyperGroup, ctx: Any) -> None:
+    """Flags take no value: typer would print ``<bool>`` beside them in --help."""
+    for param in command.get_params(ctx):
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""
+
+
+class _Command(TyperCommand):
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        _plain_flags(self, ctx)
+        super().format_help(ctx, formatter)
+
+
+class _Group(TyperGroup):
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        _plain_flags(self, ctx)
+        super().format_help(ctx, formatter)
+
+
 app = typer.Typer(
     name="hanml",
     help="Hierarchical temporal planning: ANML with hierarchy, chronicles and Aries.",
+    epilog=EXIT_CODES,
+    cls=_Group,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 P = ParamSpec("P")
@@ -92,6 +132,19 @@ def _internal_error(error: Exception) -> None:
     _err(f"internal error: {what} — this is a bug in hanml; please report it with {where}")
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP, raised in the main thread so that every ``finally`` runs (the Aries
+    process is ended; temporary files are removed)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated(signum)
+
+
 def guarded(func: Callable[P, R]) -> Callable[P, R]:
     """Turn every failure into a message and an exit code: never a traceback."""
 
@@ -107,6 +160,9 @@ def guarded(func: Callable[P, R]) -> Callable[P, R]:
         except KeyboardInterrupt:
             _err("interrupted")
             raise typer.Exit(130) from None
+        except Terminated as ended:
+            _err(f"ended by {signal.Signals(ended.signum).name}")
+            raise typer.Exit(128 + ended.signum) from None
         except Exception as error:  # a bug of ours: say so, briefly, and keep the traceback
             _internal_error(error)
             raise typer.Exit(EXIT_INTERNAL) from None
@@ -118,12 +174,14 @@ def guarded(func: Callable[P, R]) -> Callable[P, R]:
 def _root(
     version: Annotated[bool, typer.Option("--version", help="Print the version.")] = False,
 ) -> None:
+    global STARTED
+    STARTED = time.monotonic()
     if version:
         print(f"hanml {__version__}")
         raise typer.Exit(0)
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def check(files: Files) -> None:
     """Parse and check FILES (a domain, then a problem); print a summary or the errors."""
@@ -131,7 +189,7 @@ def check(files: Files) -> None:
     print(f"ok: {pipeline.summary(model)}")
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def fmt(
     files: Files,
@@ -140,21 +198,22 @@ def fmt(
     ] = False,
     write: Annotated[bool, typer.Option("--write", help="Rewrite the files in place.")] = False,
     force: Annotated[
-        bool, typer.Option("--force", help="With --write: also rewrite files with comments.")
+        bool,
+        typer.Option("--force", help="With --write: also rewrite files with comments."),
     ] = False,
 ) -> None:
     """Print FILES in canonical form (or check, or rewrite them)."""
     _emit(pipeline.fmt(files, check=check_only, write=write, force=force))
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def dump(files: Files) -> None:
     """Print every chronicle of FILES in the paper's layout."""
     sys.stdout.write(pipeline.dump(pipeline.load(files)))
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def render(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
@@ -200,18 +259,66 @@ def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | Non
         yield update
 
 
+def _refuse(option: str, value: object, rule: str) -> None:
+    raise HanmlError(f"{option} {value}: {rule}")
+
+
+MAX_TIMEOUT = 1_000_000.0
+"""Seconds (11.6 days): more is surely a typo, and the timer cannot take an unbounded wait."""
+MAX_DEPTH = 10_000
+"""Decomposition levels (each costs Aries 3 to 10 times the one before)."""
+MODES = ("first", "optimal", "anytime")
+
+
+def check_plan_options(
+    *, mode: str, timeout: float | None, max_depth: int | None, model: str | None = None
+) -> None:
+    """The solving options, checked before anything is read (exit 1)."""
+    if mode not in MODES:
+        _refuse("--mode", repr(mode), f"choose {', '.join(MODES[:-1])} or {MODES[-1]}")
+    if model is not None:
+        pipeline.model_name(model)
+    if timeout is not None and not (math.isfinite(timeout) and 0 < timeout <= MAX_TIMEOUT):
+        _refuse(
+            "--timeout",
+            f"{timeout:g}",
+            f"a number of seconds above 0 and at most {MAX_TIMEOUT:.0f}, counted from the "
+            "start of the command",
+        )
+    if max_depth is not None and not 0 <= max_depth <= MAX_DEPTH:
+        _refuse("--max-depth", max_depth, f"a whole number from 0 to {MAX_DEPTH}")
+
+
 ModelOpt = Annotated[
     str, typer.Option("--model", "-m", help="For a mission: natural or optimized.")
 ]
 ModeOpt = Annotated[
-    str, typer.Option("--mode", help="first, optimal (within --max-depth) or anytime.")
+    str,
+    typer.Option(
+        "--mode",
+        metavar="MODE",
+        help="first, optimal (within --max-depth) or anytime (improving plans until the "
+        "search is complete or the time is up).",
+    ),
 ]
 TimeoutOpt = Annotated[
-    float | None, typer.Option("--timeout", help="Wall-clock seconds for Aries.")
+    float | None,
+    typer.Option(
+        "--timeout",
+        metavar="SECONDS",
+        show_default=False,
+        help="Wall-clock seconds for the whole command (default 30), reading included; "
+        "hanml ends Aries at most 1 s after (then validates and prints). The search ends "
+        "sooner when it is complete: a proof, an exhausted depth bound, or an untimed plan.",
+    ),
 ]
 DepthOpt = Annotated[
     int | None,
-    typer.Option("--max-depth", help="Decomposition depth bound (default for a mission: its own)."),
+    typer.Option(
+        "--max-depth",
+        metavar="DEPTH",
+        help="Decomposition depth bound (default for a mission: its own).",
+    ),
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress line.")]
 RawOpt = Annotated[bool, typer.Option("--raw", help="The planner's full plan (--format raw).")]
@@ -231,12 +338,18 @@ def _solve_and_print(
     """Plan, and print what the pipeline says of the plan (``pipeline.plan_output``)."""
     with _progress(not quiet and sys.stderr.isatty()) as on_plan:
         job = pipeline.plan(
-            inputs, model=model, mode=mode, timeout=timeout, max_depth=max_depth, on_plan=on_plan
+            inputs,
+            model=model,
+            mode=mode,
+            timeout=timeout,
+            max_depth=max_depth,
+            on_plan=on_plan,
+            started=STARTED,
         )
     _emit(pipeline.plan_output(job, output_format))
 
 
-@app.command()
+@app.command(cls=_Command, epilog=EXIT_CODES)
 @guarded
 def plan(
     inputs: Annotated[
@@ -258,6 +371,7 @@ def plan(
     ] = None,
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
+    check_plan_options(mode=mode, timeout=timeout, max_depth=max_depth, model=model)
     chosen = pipeline.output_format(output_format, json=as_json, raw=raw)
     _solve_and_print(
         inputs,
@@ -270,7 +384,7 @@ def plan(
     )
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def convert(
     inputs: Files,
@@ -314,11 +428,12 @@ NextName = Annotated[
     str | None, typer.Option("--name", help="The next mission's name (default: step N+1).")
 ]
 OverwriteNext = Annotated[
-    bool, typer.Option("--force", help="Overwrite an existing -o file (never an input).")
+    bool,
+    typer.Option("--force", help="Overwrite an existing -o file (never an input)."),
 ]
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def replan(
     mission: Annotated[Path, typer.Argument(help="The mission the last plan was made for.")],
@@ -327,14 +442,16 @@ def replan(
     name: NextName = None,
     force: OverwriteNext = False,
     then_plan: Annotated[
-        bool, typer.Option("--plan", help="Then plan the next mission and print the plan.")
+        bool,
+        typer.Option("--plan", help="Then plan the next mission and print the plan."),
     ] = False,
     model: ModelOpt = "optimized",
     mode: ModeOpt = "anytime",
     timeout: TimeoutOpt = None,
     max_depth: DepthOpt = None,
     as_json: Annotated[
-        bool, typer.Option("--json", help="With --plan: the JSON document (--format json).")
+        bool,
+        typer.Option("--json", help="With --plan: the JSON document (--format json)."),
     ] = False,
     quiet: QuietOpt = False,
     output_format: Annotated[
@@ -342,6 +459,7 @@ def replan(
     ] = None,
 ) -> None:
     """Apply EVENTS to MISSION and write the next mission (and plan it with --plan)."""
+    check_plan_options(mode=mode, timeout=timeout, max_depth=max_depth, model=model)
     chosen = pipeline.output_format(output_format, json=as_json)
     job = pipeline.replan(mission, events, out, name=name, force=force)
     _report_next(job)
@@ -357,7 +475,7 @@ def replan(
         )
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def advance(
     mission: Annotated[Path, typer.Argument(help="The mission the plan was made for.")],
@@ -373,7 +491,7 @@ def advance(
     _report_next(pipeline.advance(mission, plan_json, until, out, name=name, force=force))
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def show(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
@@ -389,7 +507,7 @@ def show(
     _err(f"wrote {pipeline.show(mission, plan_json, out, force)}")
 
 
-@app.command()
+@app.command(cls=_Command)
 @guarded
 def validate(
     inputs: Annotated[
@@ -407,6 +525,10 @@ def validate(
 
 
 def main() -> None:
+    for name in ("SIGTERM", "SIGHUP"):
+        number = getattr(signal, name, None)
+        if number is not None:
+            signal.signal(number, _terminate)
     app()
 
 

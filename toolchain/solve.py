@@ -30,7 +30,6 @@ import contextlib
 import os
 import re
 import tempfile
-import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -55,9 +54,11 @@ EXIT_ENGINE_ERROR = 7
 DEFAULT_TIMEOUT = 30.0
 """Seconds, for the default anytime mode."""
 
-WATCHDOG_GRACE = 5.0
-"""Aries does not always stop at its time limit (a deep ``aries-opt`` encoding was measured
-running 80 s on a 20 s limit): its process is killed this long (plus 10%) after it."""
+KILL_GRACE = 1.0
+"""The time limit is a promise: the search ends at ``timeout`` seconds after the solve (or
+the command, ``started``) began. Aries is told to stop then, and an Aries that does not (a deep
+``aries-opt`` encoding was measured running 80 s on a 20 s limit) is killed this many seconds
+later; the best plan streamed so far is kept. See :mod:`toolchain.aries_process`."""
 
 CRASH_RETRIES = 2
 """Aries 0.5 sometimes panics in its temporal network (``stn/theory.rs:549``, "inactive
@@ -90,7 +91,8 @@ class SolveResult:
     proven_optimal: bool
     depth: int | None
     elapsed: float
-    log_path: Path
+    log_path: Path | None
+    """Aries's output, kept when there is something to report (a crash); else None."""
     timed_out: bool = False
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
     up_plan: Any = field(default=None, repr=False, compare=False)
@@ -107,8 +109,16 @@ class SolveResult:
         return EXIT_UNSOLVABLE if self.status == "unsolvable" else EXIT_TIMEOUT
 
     @property
+    def untimed(self) -> bool:
+        """The plan takes no time (makespan 0: every action instantaneous). The search ended
+        at it, since no plan is shorter; its length was not minimized."""
+        return self.plan is not None and self.makespan == 0
+
+    @property
     def message(self) -> str:
         depth = f" within depth {self.depth}" if self.depth is not None else ""
+        if self.untimed:
+            return "untimed plan found (makespan 0: the search ends; plan length not minimized)"
         if self.status == "optimal":
             return f"optimal{depth} (makespan {fmt_time(self.makespan)})"
         if self.status == "solved":
@@ -168,30 +178,98 @@ def solve(
     on_plan: Callable[[Fraction, float], None] | None = None,
     log_path: str | Path | None = None,
     executable: str | Path | None = None,
+    started: float | None = None,
 ) -> SolveResult:
     """Solve with Aries.
 
-    ``timeout`` is wall-clock seconds given to Aries (None: no limit — only sensible with a
-    depth bound). ``on_plan(makespan, elapsed)`` is called for every improving plan.
-    ``log_path`` keeps Aries's output (default: a fresh ``hanml-aries-*.log`` in the temp
-    dir). ``executable`` (or ``$HANML_ARIES_EXECUTABLE``) replaces the Aries binary.
+    ``timeout`` is wall-clock seconds from ``started`` (a ``time.monotonic()`` value; default:
+    the call), conversion included (None: no limit — only sensible with a depth bound); Aries
+    gets what is left and is killed :data:`KILL_GRACE` seconds after. ``on_plan(makespan,
+    elapsed)`` is called for every improving plan. ``log_path`` keeps Aries's output; by
+    default it goes to a fresh ``hanml-aries-*.log`` in the temp dir that is removed unless
+    there is something to report (a crash, an engine error: their message names it).
+    ``executable`` (or ``$HANML_ARIES_EXECUTABLE``) replaces the Aries binary.
+
+    A search whose best makespan is 0 is complete (no plan is shorter): it ends at once, and
+    the plan is proven optimal.
 
     Raises HanmlError(exit_code=EXIT_CRASH) when Aries dies, EXIT_ENGINE_ERROR when it
     answers with an error; unsolvable and timeout come back as a result (see
     :meth:`SolveResult.raise_for_status`).
     """
-    conversion = problem if isinstance(problem, Conversion) else convert(problem)
+    started = time.monotonic() if started is None else started
+    deadline = None if timeout is None else started + timeout
     if mode not in ("first", "optimal", "anytime"):
         raise HanmlError(f"unknown solving mode '{mode}' (first, optimal or anytime)")
-    if log_path is None:
-        handle, name = tempfile.mkstemp(prefix="hanml-aries-", suffix=".log")
-        os.close(handle)
-        log = Path(name)
-    else:
-        log = Path(log_path)
-        log.parent.mkdir(parents=True, exist_ok=True)
+    conversion = problem if isinstance(problem, Conversion) else convert(problem)
+    with AriesLog(None if log_path is None else Path(log_path)) as log:
+        result = _solve(
+            conversion,
+            mode,
+            deadline,
+            max_depth,
+            min_depth,
+            on_plan,
+            log,
+            exe=(executable or os.environ.get(EXECUTABLE_ENV)),
+            started=started,
+        )
+        result.log_path = log.keep() if result.crashes else log.path
+    return result
+
+
+class AriesLog:
+    """Aries's output. Without a ``path`` it goes to an anonymous temporary file (nothing
+    on disk, however hanml ends) that :meth:`keep` writes out as ``hanml-aries-*.log`` in
+    the temp dir when there is something to report; with a ``path``, to that file."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = path
+        self.stream: IO[str]
+        if path is None:
+            self.stream = tempfile.TemporaryFile(  # noqa: SIM115 (closed on exit)
+                "w+", encoding="utf-8", prefix="hanml-aries-"
+            )
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            self.stream = open(path, "w+", encoding="utf-8")  # noqa: SIM115 (closed on exit)
+
+    def __enter__(self) -> AriesLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stream.close()
+
+    def text(self) -> str:
+        """Everything written so far (by Aries through the file descriptor, too)."""
+        self.stream.flush()
+        with open(self.stream.fileno(), encoding="utf-8", errors="replace", closefd=False) as f:
+            f.seek(0)
+            return f.read()
+
+    def keep(self) -> Path:
+        """The log as a file on disk (written out from the temporary file once)."""
+        if self.path is None:
+            handle, name = tempfile.mkstemp(prefix="hanml-aries-", suffix=".log")
+            with os.fdopen(handle, "w", encoding="utf-8") as out:
+                out.write(self.text())
+            self.path = Path(name)
+        return self.path
+
+
+def _solve(
+    conversion: Conversion,
+    mode: Mode,
+    deadline: float | None,
+    max_depth: int | None,
+    min_depth: int | None,
+    on_plan: Callable[[Fraction, float], None] | None,
+    log: AriesLog,
+    *,
+    exe: str | Path | None,
+    started: float,
+) -> SolveResult:
     params: dict[str, Any] = {}
-    exe = executable or os.environ.get(EXECUTABLE_ENV)
     if exe:
         params["executable"] = str(exe)
     depth: int | None = None
@@ -202,15 +280,18 @@ def solve(
             params["min_depth"] = max_depth  # see the module docstring
     if min_depth is not None and "min_depth" not in params:
         params["min_depth"] = min_depth
-    run = _Run(conversion, mode, timeout, depth, on_plan, log)
-    run.started = started = time.monotonic()
+    run = _Run(conversion, mode, None, depth, on_plan, log)
+    run.started = started
     crashes: list[str] = []
     while True:
-        left = None if timeout is None else timeout - (time.monotonic() - started)
+        left = None if deadline is None else deadline - time.monotonic()
+        if left is not None and left <= 0:
+            run.final_status = "TIMEOUT"  # the time went on reading and converting
+            break
         try:
-            _attempt(run, params, left, append=bool(crashes))
+            _attempt(run, params, left, deadline)
         except HanmlError as error:
-            out_of_time = timeout is not None and timeout - (time.monotonic() - started) < 1.0
+            out_of_time = deadline is not None and deadline - time.monotonic() < 1.0
             message = error.diagnostics[0].message
             if error.exit_code != EXIT_CRASH or out_of_time or not _is_race(message):
                 raise
@@ -241,19 +322,22 @@ def _engine_errors() -> tuple[type[Exception], ...]:
     return (grpc.RpcError, UPException, OSError)
 
 
-def _attempt(run: _Run, params: dict[str, Any], timeout: float | None, append: bool) -> None:
-    """One Aries run within ``timeout`` seconds; its output goes to the run's log (appended
-    after a crash, so that the panic stays in it)."""
+def _attempt(
+    run: _Run,
+    params: dict[str, Any],
+    timeout: float | None,
+    deadline: float | None,
+) -> None:
+    """One Aries run within ``timeout`` seconds (killed :data:`KILL_GRACE` after
+    ``deadline``); its output goes to the run's log (after the output of a crashed run, so
+    that the panic stays in it)."""
+    from toolchain.aries_process import AriesProcesses
+
     run.timeout = timeout
-    watchdog = _Watchdog(None if timeout is None else timeout * 1.1 + WATCHDOG_GRACE)
-    attempt_started = time.monotonic()
+    watchdog = AriesProcesses(None if deadline is None else deadline + KILL_GRACE)
     try:
-        with (
-            open(run.log, "a" if append else "w", encoding="utf-8") as stream,
-            _aries_environment(),
-            watchdog,
-        ):
-            run.stream = stream
+        with _aries_environment(), watchdog:
+            run.stream = run.log.stream
             run.final_status = ""
             if run.mode == "anytime":
                 run.anytime(params)
@@ -263,63 +347,8 @@ def _attempt(run: _Run, params: dict[str, Any], timeout: float | None, append: b
         raise
     except _engine_errors() as err:  # the engine failed (any other exception is a bug of ours)
         if not watchdog.fired:
-            since = time.time() - (time.monotonic() - attempt_started)
-            raise _engine_failure(err, run.log, started_at=since) from err
+            raise _engine_failure(err, run.log) from err
         run.final_status = "TIMEOUT"
-
-
-class _Watchdog:
-    """Kills the Aries processes started inside it when they outlive ``limit`` seconds.
-
-    up-aries keeps the process in ``up_aries.solver._Server``; its ``__init__`` is wrapped
-    for the time of the call to record it.
-    """
-
-    def __init__(self, limit: float | None) -> None:
-        self.limit = limit
-        self.fired = False
-        self.servers: list[Any] = []
-        self._timer: threading.Timer | None = None
-        self._original: Any = None
-
-    def __enter__(self) -> _Watchdog:
-        from up_aries import solver as aries_solver
-
-        self._original = original = aries_solver._Server.__init__
-        servers = self.servers
-
-        def recording_init(server: Any, *args: Any, **kwargs: Any) -> None:
-            try:
-                original(server, *args, **kwargs)
-            finally:
-                servers.append(server)
-
-        aries_solver._Server.__init__ = recording_init
-        if self.limit is not None:
-            self._timer = threading.Timer(self.limit, self._kill)
-            self._timer.daemon = True
-            self._timer.start()
-        return self
-
-    def _kill(self) -> None:
-        for server in self.servers:
-            process = getattr(server, "_process", None)
-            if process is not None and process.poll() is None:
-                self.fired = True
-                process.kill()
-
-    def __exit__(self, *exc: object) -> None:
-        from up_aries import solver as aries_solver
-
-        if self._timer is not None:
-            self._timer.cancel()
-        aries_solver._Server.__init__ = self._original
-        for server in self.servers:  # never leave an Aries process behind
-            process = getattr(server, "_process", None)
-            if process is not None and process.poll() is None:
-                process.kill()
-                with contextlib.suppress(Exception):
-                    process.wait(timeout=5)
 
 
 @dataclass
@@ -329,7 +358,7 @@ class _Run:
     timeout: float | None
     depth: int | None
     on_plan: Callable[[Fraction, float], None] | None
-    log: Path
+    log: AriesLog
     stream: IO[str] | None = None
     started: float = 0.0
     best: Plan | None = None
@@ -373,6 +402,8 @@ class _Run:
                 self.final_status = result.status.name
                 self._offer(result)
                 _check_engine_error(result, self.log)
+                if self.best_makespan == 0:
+                    break  # complete: no plan is shorter (Aries would search to the limit)
 
     def result(self, elapsed: float, crashes: tuple[str, ...] = ()) -> SolveResult:
         final = self.final_status
@@ -401,7 +432,7 @@ class _Run:
             proven_optimal=status == "optimal",
             depth=depth,
             elapsed=elapsed,
-            log_path=self.log,
+            log_path=self.log.path,
             timed_out=timed_out,
             improvements=list(self.improvements),
             up_plan=self.best_up,
@@ -428,29 +459,10 @@ def panic_lines(text: str) -> list[str]:
     return errors[:3]
 
 
-def _aries_logs(since: float) -> list[Path]:
-    """Logs up-aries writes itself (``aries-PORT.*`` in the temp dir) since ``since``."""
-    found = []
-    for path in Path(tempfile.gettempdir()).glob("aries-*.*"):
-        with contextlib.suppress(OSError):
-            if path.stat().st_mtime >= since:
-                found.append(path)
-    return sorted(found, key=lambda p: p.stat().st_mtime)
-
-
-def _engine_failure(err: Exception, log: Path, started_at: float = 0.0) -> HanmlError:
-    try:
-        text = log.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        text = ""
+def _engine_failure(err: Exception, aries_log: AriesLog) -> HanmlError:
+    text = aries_log.text()
     panic = panic_lines(text)
-    if not panic:
-        for other in reversed(_aries_logs(started_at)):
-            with contextlib.suppress(OSError):
-                panic = panic_lines(other.read_text(encoding="utf-8", errors="replace"))
-            if panic:
-                log = other
-                break
+    log = aries_log.keep()
     detail = _error_detail(err)
     if panic:
         quoted = " / ".join(panic)
@@ -488,10 +500,11 @@ def _error_detail(err: Exception) -> str:
     return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
 
 
-def _check_engine_error(result: Any, log: Path) -> None:
+def _check_engine_error(result: Any, aries_log: AriesLog) -> None:
     """Aries reports an internal error (e.g. an unsupported construct) as INTERNAL_ERROR."""
     if result.status.name not in ("INTERNAL_ERROR", "UNSUPPORTED_PROBLEM"):
         return
+    log = aries_log.keep()
     messages = [str(m.message) for m in (result.log_messages or [])]
     text = "; ".join(messages) or result.status.name
     hint = f"log: {log}"

@@ -103,16 +103,22 @@ def plan(
     timeout: float | None = None,
     max_depth: int | None = None,
     on_plan: Callable[[Fraction, float], None] | None = None,
+    started: float | None = None,
 ) -> PlanJob:
     """Render (for a mission), convert, solve with Aries, validate and simplify.
 
     For a mission, the depth bound defaults to one chosen from the mission
     (:func:`toolchain.render.cohoma.depth_bound`); for planning files it is the user's.
+    The time limit counts from ``started`` (``time.monotonic()``; default: now), reading and
+    converting included.
     """
+    import time
+
     from toolchain.simplify import simplify
     from toolchain.solve import DEFAULT_TIMEOUT, solve
     from toolchain.validate import check_plan
 
+    started = time.monotonic() if started is None else started
     checked, title, mission = planning_model(inputs, model)
     if mission is not None and max_depth is None and mode != "first":
         from toolchain.render.cohoma import depth_bound
@@ -124,6 +130,7 @@ def plan(
         timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
         max_depth=max_depth,
         on_plan=on_plan,
+        started=started,
     ).raise_for_status()
     assert result.plan is not None
     vehicles = [v.name for v in mission.vehicles] if mission is not None else []
@@ -138,6 +145,8 @@ def plan(
 
 
 def _verdict(result: SolveResult) -> str:
+    if result.untimed:
+        return "untimed: the search ends at the first plan; plan length not minimized"
     if result.status == "optimal":
         return "optimal" + (f" within depth {result.depth}" if result.depth is not None else "")
     if result.timed_out:
