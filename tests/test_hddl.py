@@ -413,7 +413,7 @@ def test_writer_hddl1_and_hddl21() -> None:
     assert "(:action move" in flat and ":durative" not in flat
     assert ":ordered-subtasks (and\n      (move ?v ?a ?b)\n      (go ?v ?b)\n    )" in flat
     temporal = write_domain(fixture("temporal.hddl"))
-    assert "(:durative-action move" in temporal and "(:durative-method visit_via" in temporal
+    assert "(:durative-action move" in temporal and "(:durative-method visit-via" in temporal
     assert "(over all (open ?b))" in temporal
     assert "(<= (+ (end t1) 2) (start t2))" in temporal
 

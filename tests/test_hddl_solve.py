@@ -139,13 +139,18 @@ def test_fmt_refuses_hddl() -> None:
 
 
 def _round_trip(files: list[Path], tmp: Path, object_fluents: str | None = None) -> None:
-    """HDDL → ANML → HDDL gives the chronicles read from the original files."""
+    """HDDL → ANML → HDDL gives the chronicles read from the original files, and the
+    original names: the same text as HDDL → HDDL (whose names are the source's)."""
     before = pipeline.load(files)
     anml = pipeline.convert_files(files, "anml", tmp / "anml")
     assert [p.name for p in anml] == ["domain.anml", "problem.anml"][: len(anml)]
     assert pipeline.load(anml) == before
     hddl = pipeline.convert_files(anml, "hddl", tmp / "hddl", object_fluents=object_fluents)
     assert pipeline.load(hddl) == before
+    direct = pipeline.convert_files(
+        files, "hddl", tmp / "direct", object_fluents=object_fluents or "predicates"
+    )
+    assert [p.read_text() for p in hddl] == [p.read_text() for p in direct]
 
 
 @pytest.mark.parametrize(

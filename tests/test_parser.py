@@ -242,6 +242,28 @@ def test_unclosed_brace_points_at_the_brace() -> None:
     )
 
 
+def test_a_declaration_inside_an_unclosed_block_names_the_brace() -> None:
+    """As rustc: the '{' left open, with its position, not the next declaration's token."""
+    text = (
+        "type Location;\n"
+        "action go(Location l) {\n"
+        "    [start] at(l);\n"
+        "\n"
+        "action stay(Location l) {\n"
+        "    [all] at(l);\n"
+        "};\n"
+    )
+    assert errors(text) == (
+        "x.anml:2:23: error: this '{' is never closed: the 'action' at x.anml:5:1 is still "
+        "inside it\n"
+        "   2 | action go(Location l) {\n"
+        "     |                       ^\n"
+        "  hint: close the block with '};' before line 5"
+    )
+    # a statement indented inside the block is an ordinary syntax error
+    assert "never closed" not in errors("action a() {\n    [start] x := := 2;\n};\n")
+
+
 def test_single_equals_gets_a_hint() -> None:
     assert errors("action a() {\n  [start] x = true;\n};\n") == (
         "x.anml:2:13: error: unexpected '='\n"

@@ -19,9 +19,21 @@ from lark.tree import Tree
 
 from toolchain.anml.builder import Builder
 from toolchain.anml.pieces import Objects, assemble
+from toolchain.anml.spellings import read_pragmas
 from toolchain.chronicles.model import Chronicle, Model, TaskDecl
 from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source
-from toolchain.syntax import Unexpected, blank, describe, lalr, parse, point, unclosed
+from toolchain.syntax import (
+    Unexpected,
+    blank,
+    describe,
+    indentation,
+    lalr,
+    open_at,
+    parse,
+    point,
+    starts_line,
+    unclosed,
+)
 
 GRAMMAR = Path(__file__).with_name("anml.lark")
 
@@ -83,6 +95,17 @@ def _syntax_error(error: Unexpected, text: str, filename: str) -> Diagnostic:
     token = error.found
     found = str(token)
     span = point(filename, error.line, error.column, len(found))
+    still_open = _still_open(clean, error.offset)
+    if still_open is not None:
+        brace, declaration = still_open
+        line, column = offset_position(text, brace)
+        at_line, at_column = offset_position(text, declaration.start())
+        return Diagnostic(
+            point(filename, line, column),
+            f"this '{{' is never closed: the '{declaration.group(1)}' at "
+            f"{filename}:{at_line}:{at_column} is still inside it",
+            f"close the block with '}};' before line {at_line}",
+        )
     if "SEMICOLON" in expected and token.start_pos is not None:
         before = clean[: token.start_pos].rstrip()
         if before and before.count("\n") + 1 < error.line:
@@ -97,6 +120,29 @@ def _syntax_error(error: Unexpected, text: str, filename: str) -> Diagnostic:
     if "SEMICOLON" in expected and token.type == "RBRACE":
         hint = "the statement before '}' needs a ';'"
     return Diagnostic(span, f"unexpected {found!r}; expected {_expected(expected)}", hint)
+
+
+_DECLARATION = re.compile(r"(type|fluent|constant|instance|task|action|method)\b")
+
+
+def _still_open(clean: str, offset: int) -> tuple[int, re.Match[str]] | None:
+    """The ``{`` a syntax error at ``offset`` shows to be unclosed, as rustc finds it: the
+    statement the error is in starts a line with a declaration (``action``, ``type``...),
+    indented no deeper than the line that opened the innermost ``{`` still open there —
+    where that block should have ended."""
+    opened = open_at(clean, "{", "}", offset)
+    if not opened:
+        return None
+    start = max(clean.rfind(c, opened[-1], offset) for c in ";{}") + 1
+    start += len(clean[start:offset]) - len(clean[start:offset].lstrip())
+    declaration = _DECLARATION.match(clean, start)
+    if (
+        declaration is not None
+        and starts_line(clean, start)
+        and indentation(clean, start) <= indentation(clean, opened[-1])
+    ):
+        return opened[-1], declaration
+    return None
 
 
 # ----------------------------------------------------------------- entry points
@@ -120,13 +166,14 @@ def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
 def parse_text(text: str, filename: str = "<string>") -> Model:
     """Parse one file holding a domain, a problem, or both."""
     items, diagnostics = parse_items(text, filename)
-    return _build([items], diagnostics, filename)
+    return _build([items], diagnostics, filename, read_pragmas(text))
 
 
 def parse_sources(sources: Sequence[tuple[str, str]]) -> Model:
     """Read (name, text) pairs together, in order, as if they were files."""
     all_items: list[list[Any]] = []
     diagnostics: list[Diagnostic] = []
+    spellings: dict[str, dict[str, str]] = {}
     for name, text in sources:
         try:
             items, found = parse_items(text, name)
@@ -135,7 +182,9 @@ def parse_sources(sources: Sequence[tuple[str, str]]) -> Model:
             continue
         all_items.append(items)
         diagnostics.extend(found)
-    return _build(all_items, diagnostics, sources[0][0] if sources else "<none>")
+        for kind, table in read_pragmas(text).items():
+            spellings.setdefault(kind, {}).update(table)
+    return _build(all_items, diagnostics, sources[0][0] if sources else "<none>", spellings)
 
 
 def parse_files(paths: Sequence[str | Path]) -> Model:
@@ -152,10 +201,15 @@ def parse_files(paths: Sequence[str | Path]) -> Model:
     return parse_sources(sources)
 
 
-def _build(item_lists: Sequence[list[Any]], found: list[Diagnostic], filename: str) -> Model:
+def _build(
+    item_lists: Sequence[list[Any]],
+    found: list[Diagnostic],
+    filename: str,
+    spellings: dict[str, dict[str, str]],
+) -> Model:
     builder = Builder(filename)
     builder.diagnostics.extend(found)
     model = assemble((item for items in item_lists for item in items), builder._error)
     if builder.diagnostics:
         raise HanmlError(builder.diagnostics)
-    return model
+    return replace(model, spellings=spellings) if spellings else model

@@ -52,10 +52,11 @@ taken for a keyword (``type := 3;``) is written in parentheses: ``(type := 3);``
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import replace
 from fractions import Fraction
 
+from toolchain.anml.spellings import pragma_lines
 from toolchain.chronicles.model import (
     Assignment,
     Chronicle,
@@ -94,6 +95,7 @@ __all__ = [
 ]
 
 INDENT = "    "
+Spellings = Mapping[str, Mapping[str, str]]
 
 # -------------------------------------------------------------------- keywords
 
@@ -451,16 +453,37 @@ def _problem_blocks(problem: Problem) -> list[list[str]]:
     ]
 
 
-def write_domain(domain: Domain) -> str:
-    """Types, the domain's objects, constants, fluents, tasks, actions and methods."""
-    return _join(_domain_blocks(domain))
+_DOMAIN_KINDS = ("type", "sv", "task", "action", "method")
 
 
-def write_problem(problem: Problem) -> str:
-    """Objects, values, then the initial chronicle's statements at top level."""
-    return _join(_problem_blocks(problem))
+def _domain_pragmas(domain: Domain, spellings: Spellings) -> list[str]:
+    objects = {"object": {o.name for o in domain.objects}}
+    kinds = (*_DOMAIN_KINDS, "object")
+    return pragma_lines(spellings, kinds, define=("domain",), only=objects)
+
+
+def _problem_pragmas(problem: Problem, spellings: Spellings) -> list[str]:
+    objects = {"object": {o.name for o in problem.objects}}
+    return pragma_lines(spellings, ("object",), define=("problem",), only=objects)
+
+
+def write_domain(domain: Domain, spellings: Spellings | None = None) -> str:
+    """Types, the domain's objects, constants, fluents, tasks, actions and methods;
+    first the ``// @hddl`` lines of ``spellings`` (:attr:`Model.spellings`) for them."""
+    return _join([_domain_pragmas(domain, spellings or {}), *_domain_blocks(domain)])
+
+
+def write_problem(problem: Problem, spellings: Spellings | None = None) -> str:
+    """Objects, values, then the initial chronicle's statements at top level; first the
+    ``// @hddl`` lines of ``spellings`` for the problem's name and objects."""
+    return _join([_problem_pragmas(problem, spellings or {}), *_problem_blocks(problem)])
 
 
 def write(model: Model) -> str:
-    """The whole model as one canonical ANML file (domain first, then problem)."""
-    return _join([*_domain_blocks(model.domain), *_problem_blocks(model.problem)])
+    """The whole model as one canonical ANML file (domain first, then problem), with the
+    ``// @hddl`` lines of its spellings first."""
+    objects = {"object": {o.name for o in model.objects}}
+    pragmas = pragma_lines(
+        model.spellings, (*_DOMAIN_KINDS, "object"), define=("domain", "problem"), only=objects
+    )
+    return _join([pragmas, *_domain_blocks(model.domain), *_problem_blocks(model.problem)])

@@ -383,6 +383,12 @@ class Problem:
         return self == Problem()
 
 
+DEFINE = "define"
+"""The table of :attr:`Model.spellings` that holds no model names but the names of the
+domain and of the problem, under the keys ``domain`` and ``problem`` (HDDL's
+``(define (domain transport) ...)``)."""
+
+
 @dataclass(frozen=True)
 class Model:
     """What a set of files read together holds: a domain and (maybe empty) problem."""
@@ -393,8 +399,10 @@ class Model:
         default_factory=dict, compare=False, hash=False, repr=False
     )
     """How the source spelled the names a front end had to change, per kind of name:
-    model name → name in the file (HDDL's ``pick-up`` is ``pick_up`` here). Like a span,
-    it never takes part in equality; empty for ANML, whose names are kept as written."""
+    model name → name in the file (HDDL's ``pick-up`` is ``pick_up`` here); the table
+    :data:`DEFINE` holds the names of the domain and the problem instead. Like a span, it
+    never takes part in equality; an ANML file keeps it in ``// @hddl`` comment lines
+    (``toolchain/anml/spellings.py``)."""
 
     @property
     def objects(self) -> tuple[ObjectDecl, ...]:

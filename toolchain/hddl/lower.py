@@ -198,7 +198,10 @@ class Lowering(FormulaLowering):
         labels = [s.label or generated_label(i) for i, s in enumerate(subtasks)]
         pairs = [_before(c.expr) for c in orderings]
         ordered = len(subtasks) > 1 and pairs == list(itertools.pairwise(labels))
-        implicit = labels == [generated_label(i) for i in range(len(subtasks))]
+        # labels are left out only where nothing names them: `task0`, `task1`... in order,
+        # and the network ordered by `:ordered-subtasks` or not ordered at all
+        named = not ordered and (bool(orderings) or any(_is_ordering(c.expr) for c in others))
+        implicit = not named and labels == [generated_label(i) for i in range(len(subtasks))]
         calls: list[tuple[str | None, SExp]] = []
         for subtask, label in zip(subtasks, labels, strict=True):
             call = (

@@ -119,6 +119,7 @@ class FormulaLowering:
                 for s in c.subtasks
                 if domain.task(s.task) is None
             },
+            model.spellings,
         )
         self.fresh = 0
 

@@ -19,16 +19,18 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
-from toolchain.chronicles.model import Model
+from toolchain.chronicles.model import DEFINE, Model
 from toolchain.diagnostics import NotExpressible
 
 __all__ = [
+    "DEFINE",
     "KINDS",
     "KIND_SUFFIX",
     "RESERVED",
     "RESERVED_LOCAL",
     "RESERVED_TYPES",
     "Spellings",
+    "defined_name",
     "generated_label",
     "hddl_names",
     "local_names",
@@ -170,10 +172,16 @@ def _clashes(groups: Iterable[Iterable[str]]) -> list[str]:
     return out
 
 
-def hddl_names(decls: Mapping[str, Sequence[str]], called: set[str]) -> Spellings:
+def hddl_names(
+    decls: Mapping[str, Sequence[str]],
+    called: set[str],
+    spellings: Mapping[str, Mapping[str, str]] | None = None,
+) -> Spellings:
     """The HDDL spelling of every global model name in ``decls`` (kind → names).
 
-    Original spellings where the reader would rename them back the same way; the
+    The spellings the source had (``spellings``, :attr:`Model.spellings`: ``pick_up`` was
+    ``pick-up``), else the original spelling of a renamed name (``shot_fluent`` was
+    ``shot``), where the reader would read them back to exactly these model names; the
     model names otherwise. HDDL is case-insensitive: names that differ only by case in
     one HDDL namespace cannot be written. A subtask names a task or an action, so an
     action that is a subtask somewhere (in ``called``) must not share its name with a
@@ -194,13 +202,31 @@ def hddl_names(decls: Mapping[str, Sequence[str]], called: set[str]) -> Spelling
         for name in names:
             if not _HDDL_NAME.match(name) or name.lower() in HDDL_KEYWORDS:
                 raise NotExpressible("HDDL", f"{kind} name '{name}' cannot be written in HDDL")
-    recovered = {kind: [_strip(n, kind) for n in names] for kind, names in decls.items()}
+    kept = spellings or {}
+    stripped = {kind: [_strip(n, kind) for n in names] for kind, names in decls.items()}
+    as_written = {
+        kind: [
+            _spelled(kept.get(kind, {}).get(n), s)
+            for n, s in zip(names, stripped[kind], strict=True)
+        ]
+        for kind, names in decls.items()
+    }
     chosen: Mapping[str, Sequence[str]] = decls
-    if model_names(recovered) == decls and not _clashes(groups(recovered)):
-        chosen = recovered
+    for candidate in (as_written, stripped):
+        sanitized = {kind: [sanitize(n) for n in names] for kind, names in candidate.items()}
+        if model_names(sanitized) == decls and not _clashes(groups(candidate)):
+            chosen = candidate
+            break
     return Spellings(
         {kind: dict(zip(names, chosen[kind], strict=True)) for kind, names in decls.items()}
     )
+
+
+def _spelled(spelling: str | None, fallback: str) -> str:
+    """A kept spelling HDDL can write, else ``fallback``."""
+    if spelling is None or not _HDDL_NAME.match(spelling) or spelling.lower() in HDDL_KEYWORDS:
+        return fallback
+    return spelling
 
 
 # ----------------------------------------------------------------- spellings
@@ -223,3 +249,12 @@ class Spellings:
 
     def table(self, kind: str) -> dict[str, str]:
         return dict(self.tables.get(kind, {}))
+
+
+def defined_name(model: Model, which: str) -> str | None:
+    """The name of the domain or of the problem (``which``) the model was read with, when
+    HDDL can write it (:data:`DEFINE`)."""
+    name = model.spellings.get(DEFINE, {}).get(which)
+    if name is None or not _HDDL_NAME.match(name) or name.lower() in HDDL_KEYWORDS:
+        return None
+    return name

@@ -112,7 +112,9 @@ def print_domain(domain: DomainForm) -> str:
         parts.append(
             [f"{INDENT}(:task {name} :parameters ({params(p)}))" for name, p in domain.tasks]
         )
-    for definition in itertools.chain(map(_action, domain.actions), map(_method, domain.methods)):
+    # tasks, methods, actions: the order of the HDDL paper's grammar, which UP's reader and
+    # pandaPIparser require
+    for definition in itertools.chain(map(_method, domain.methods), map(_action, domain.actions)):
         parts.append([f"{INDENT}{line}" for line in definition])
     head = [
         f"(define (domain {domain.name})",

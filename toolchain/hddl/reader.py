@@ -16,6 +16,7 @@ from lark.visitors import Interpreter
 
 from toolchain.chronicles import model as m
 from toolchain.hddl.formulas import AT_END, Formulas
+from toolchain.hddl.names import DEFINE
 from toolchain.hddl.networks import Definitions, Network
 from toolchain.hddl.symbols import Symbol, Symbols, TypeInfo, key_of, ph, rewrite
 
@@ -59,6 +60,7 @@ class _Read:
     init: list[m.Effect] = field(default_factory=list)
     goals: list[m.Condition] = field(default_factory=list)
     htn: Network | None = None
+    names: dict[str, str] = field(default_factory=dict)  # "domain", "problem": as written
 
 
 class Reader(Definitions, Interpreter[Token, None]):
@@ -81,17 +83,19 @@ class Reader(Definitions, Interpreter[Token, None]):
 
     def domain(self, tree: Tree[Token]) -> None:
         self.where = "domain"
+        self.out.names.setdefault("domain", str(tree.children[0]))
         self.visit_children(tree)
 
     def problem(self, tree: Tree[Token]) -> None:
         self.where = "problem"
+        self.out.names.setdefault("problem", str(tree.children[0]))
         self.visit_children(tree)
 
     def requirements(self, tree: Tree[Token]) -> None:
         pass
 
     def problem_domain(self, tree: Tree[Token]) -> None:
-        pass
+        self.out.names.setdefault("domain", str(tree.children[0]))
 
     def unsupported(self, tree: Tree[Token]) -> None:
         keyword = cast(Token, tree.children[0])
@@ -342,4 +346,6 @@ class Reader(Definitions, Interpreter[Token, None]):
         )
         problem = m.Problem(objects=tuple(out.objects), init=init)
         model = cast(m.Model, rewrite(m.Model(domain, problem), names))
+        if out.names:
+            spellings[DEFINE] = dict(out.names)
         return replace(model, spellings=spellings)

@@ -33,34 +33,46 @@ from __future__ import annotations
 from toolchain.chronicles.model import Model
 from toolchain.hddl.lower import Lowering
 from toolchain.hddl.lower_formulas import ObjectFluents
+from toolchain.hddl.names import defined_name
 from toolchain.hddl.printer import print_domain, print_problem
 
 __all__ = ["ObjectFluents", "write", "write_domain", "write_problem"]
 
 
 def write_domain(
-    model: Model, name: str = "domain", *, object_fluents: ObjectFluents = "predicates"
+    model: Model, name: str | None = None, *, object_fluents: ObjectFluents = "predicates"
 ) -> str:
-    """The domain of ``model`` as HDDL (HDDL 2.1 where an action or method has time)."""
+    """The domain of ``model`` as HDDL (HDDL 2.1 where an action or method has time).
+
+    ``name``: the domain's name; by default the one the model was read with, else
+    ``domain``."""
+    name = name or defined_name(model, "domain") or "domain"
     return print_domain(Lowering(model, object_fluents).domain(name))
 
 
 def write_problem(
     model: Model,
-    name: str = "problem",
-    domain: str = "domain",
+    name: str | None = None,
+    domain: str | None = None,
     *,
     object_fluents: ObjectFluents = "predicates",
 ) -> str:
-    """The problem of ``model`` as HDDL: objects, ``:htn``, ``:init`` and ``:goal``."""
+    """The problem of ``model`` as HDDL: objects, ``:htn``, ``:init`` and ``:goal``.
+
+    ``name`` and ``domain``: by default the names the model was read with, else
+    ``problem`` and ``domain``."""
+    name = name or defined_name(model, "problem") or "problem"
+    domain = domain or defined_name(model, "domain") or "domain"
     return print_problem(Lowering(model, object_fluents).problem(name, domain))
 
 
 def write(
-    model: Model, name: str = "domain", *, object_fluents: ObjectFluents = "predicates"
+    model: Model, name: str | None = None, *, object_fluents: ObjectFluents = "predicates"
 ) -> tuple[str, str]:
     """The domain and the problem files of ``model``."""
+    name = name or defined_name(model, "domain") or "domain"
+    problem = defined_name(model, "problem") or f"{name}-problem"
     return (
         write_domain(model, name, object_fluents=object_fluents),
-        write_problem(model, f"{name}-problem", name, object_fluents=object_fluents),
+        write_problem(model, problem, name, object_fluents=object_fluents),
     )

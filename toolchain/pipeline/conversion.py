@@ -47,11 +47,12 @@ def converted(
         if to == "anml":
             from toolchain.anml.writer import write_domain, write_problem
 
-            files = {f"domain{ext}": write_domain(model.domain)}
+            files = {f"domain{ext}": write_domain(model.domain, model.spellings)}
             if has_problem:
-                files[f"problem{ext}"] = write_problem(model.problem)
+                files[f"problem{ext}"] = write_problem(model.problem, model.spellings)
             return files
         from toolchain.hddl import writer as hddl
+        from toolchain.hddl.names import defined_name
 
         fluents: Literal["predicates", "functions"] = (
             "functions"
@@ -59,10 +60,12 @@ def converted(
             or (object_fluents is None and source_language == "hddl")
             else "predicates"
         )
-        domain = _hddl_name(sources[0].stem, "domain")
+        domain = defined_name(model, "domain") or _hddl_name(sources[0].stem, "domain")
         files = {f"domain{ext}": hddl.write_domain(model, domain, object_fluents=fluents)}
         if has_problem:
-            problem = _hddl_name(sources[-1].stem, "problem") if len(sources) > 1 else "problem"
+            problem = defined_name(model, "problem") or (
+                _hddl_name(sources[-1].stem, "problem") if len(sources) > 1 else "problem"
+            )
             files[f"problem{ext}"] = hddl.write_problem(
                 model, problem, domain, object_fluents=fluents
             )

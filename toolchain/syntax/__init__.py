@@ -28,10 +28,13 @@ __all__ = [
     "Unexpected",
     "blank",
     "describe",
+    "indentation",
     "lalr",
+    "open_at",
     "parse",
     "point",
     "span_of",
+    "starts_line",
     "unclosed",
 ]
 
@@ -70,16 +73,36 @@ def blank(text: str, comment: re.Pattern[str]) -> str:
     return comment.sub(lambda m: re.sub(r"[^\n]", " ", m.group(0)), text)
 
 
-def unclosed(clean: str, opener: str, closer: str) -> int | None:
-    """The offset of the last ``opener`` that no ``closer`` closes (``clean``: comments
-    blanked), or None."""
+def open_at(clean: str, opener: str, closer: str, end: int | None = None) -> list[int]:
+    """The offsets of every ``opener`` still open at offset ``end`` (the end of the text
+    by default), outermost first (``clean``: comments blanked)."""
     depth: list[int] = []
-    for offset, char in enumerate(clean):
+    for offset, char in enumerate(clean[:end]):
         if char == opener:
             depth.append(offset)
         elif char == closer and depth:
             depth.pop()
+    return depth
+
+
+def unclosed(clean: str, opener: str, closer: str) -> int | None:
+    """The offset of the last ``opener`` that no ``closer`` closes (``clean``: comments
+    blanked), or None."""
+    depth = open_at(clean, opener, closer)
     return depth[-1] if depth else None
+
+
+def indentation(text: str, offset: int) -> int:
+    """How many blanks start the line holding ``offset``."""
+    start = text.rfind("\n", 0, offset) + 1
+    line = text[start:]
+    return len(line) - len(line.lstrip(" \t"))
+
+
+def starts_line(text: str, offset: int) -> bool:
+    """Whether only blanks come before ``offset`` on its line."""
+    start = text.rfind("\n", 0, offset) + 1
+    return not text[start:offset].strip()
 
 
 # ----------------------------------------------------------------------- lark errors
