@@ -22,6 +22,16 @@ Protected = Callable[[Path], str | None]
 or None when it may be (a file the command made itself and nobody touched)."""
 
 
+def one_line(text: str) -> str:
+    """``text`` for a one-line comment of a file that hanml reads back: a line break or any
+    other character that is not printable (a control character, DEL, a lone surrogate) is
+    written as its escape (``\\n``, ``\\x7f``, ``\\udcff``), so the comment stays one line and
+    the file stays UTF-8 text."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _exists(path: Path) -> str | None:
     return "exists"
 

@@ -305,8 +305,10 @@ def _solve(
     return run.result(time.monotonic() - started, tuple(crashes))
 
 
-RACES = ("stn/theory.rs", "inactive constraint")
-"""What the panic of the known race (:data:`CRASH_RETRIES`) says; other panics are final."""
+RACES = ("stn/theory.rs", "inactive constraint", "failed to connect to Aries")
+"""What the panic of the known race (:data:`CRASH_RETRIES`) says, and up-aries's words when
+its server did not answer within its 2 s start-up window (seen at a load of 10 on 2 cores):
+both are run again; other panics are final."""
 
 
 def _is_race(message: str) -> bool:

@@ -26,8 +26,8 @@ def _number(value: Fraction) -> str:
 def _value(value: Value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, str):  # JSON's escapes are TOML's, but for DEL, raw in JSON
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(value, Fraction):
         return _number(value)
     if isinstance(value, int | float):
@@ -37,7 +37,7 @@ def _value(value: Value) -> str:
 
 
 def _key(key: str) -> str:
-    return key if _BARE_KEY.match(key) else json.dumps(key, ensure_ascii=False)
+    return key if _BARE_KEY.match(key) else _value(key)
 
 
 def _inline(**pairs: Value) -> str:

@@ -9,8 +9,8 @@ from fractions import Fraction
 from pathlib import Path
 
 from toolchain import mission as mission_io
-from toolchain.diagnostics import HanmlError, fail
-from toolchain.files import check_targets, write_files
+from toolchain.diagnostics import Diagnostic, HanmlError, fail
+from toolchain.files import check_targets, one_line, write_files
 from toolchain.mission import Mission
 from toolchain.pipeline.planning import model_name, rendered
 from toolchain.pipeline.sources import (
@@ -68,7 +68,26 @@ class NextMission:
 def _write_next(
     out: Path, mission: Mission, header: Sequence[str], inputs: dict[str, Path]
 ) -> None:
-    text = "".join(f"# {line}\n" for line in header) + "\n" + mission_io.to_toml(mission)
+    """Write the next mission, once it reads back as itself (a name that TOML cannot hold,
+    such as one with a lone surrogate from a non-UTF-8 command line, is refused)."""
+    text = "".join(f"# {one_line(line)}\n" for line in header) + "\n"
+    try:
+        text += mission_io.to_toml(mission)
+        text.encode("utf-8")
+        same = mission_io.parse_mission(text, str(out)) == mission
+    except (UnicodeEncodeError, mission_io.MissionError):
+        same = False
+    if not same:
+        raise HanmlError(
+            [
+                Diagnostic(
+                    None,
+                    f"the next mission cannot be written so that it reads back the same "
+                    f"(its name '{one_line(mission.name)}'?); nothing was written",
+                    "choose a plain name with --name",
+                )
+            ]
+        )
     write_files({out: text}, force=True, inputs=inputs)  # --force was checked before the work
 
 

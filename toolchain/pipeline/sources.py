@@ -64,11 +64,46 @@ def parse(paths: Sequence[str | Path], language: str | None = None) -> Model:
     return parse_files(files)
 
 
+def _mixed_pairs(paths: Sequence[Path]) -> list[Diagnostic]:
+    """Rendered files read together that two different renders wrote (a render interrupted
+    between its two renames; :mod:`toolchain.render.header`)."""
+    from toolchain.render.header import DOMAIN_MARK, HEADER_MARK, mixed_pair
+
+    texts: dict[Path, str] = {}
+    for path in paths:
+        try:
+            with open(path, encoding="utf-8") as handle:
+                if handle.read(len(HEADER_MARK)) == HEADER_MARK:
+                    texts[path] = HEADER_MARK + handle.read()
+        except (OSError, UnicodeDecodeError):
+            continue  # the parser says what is wrong with the file
+    problems = {p: t for p, t in texts.items() if DOMAIN_MARK in t[:1000]}
+    domains = {p: t for p, t in texts.items() if p not in problems}
+    out = []
+    for problem, problem_text in problems.items():
+        for domain, domain_text in domains.items():
+            if mixed_pair(domain_text, problem_text):
+                line = problem_text[:1000].split(DOMAIN_MARK)[0].count("\n") + 1
+                out.append(
+                    Diagnostic(
+                        Span(str(problem), line, 1, line, len(DOMAIN_MARK)),
+                        f"{problem} was rendered with another domain than {domain} (a render "
+                        "interrupted between its two files leaves such a pair)",
+                        "render the mission again (hanml render MISSION -o DIR)",
+                    )
+                )
+    return out
+
+
 def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
-    """Read and check files together; every semantic problem is reported at once."""
+    """Read and check files together; every semantic problem is reported at once, and
+    rendered files that two renders wrote are refused (:func:`_mixed_pairs`)."""
     from toolchain.chronicles.check import check
 
     model = parse(paths, language)
+    mixed = _mixed_pairs([Path(p) for p in paths])
+    if mixed:
+        raise HanmlError(mixed)
     errors = [d for d in check(model) if d.severity == "error"]
     if errors:
         raise HanmlError(errors)

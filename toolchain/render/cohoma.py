@@ -219,5 +219,5 @@ def render_model(
     problem = render_template(problem_template, problem_context(mission, model, tight))
     return (
         with_header(domain, source, f"domains/{domain_template}"),
-        with_header(problem, source, f"domains/{problem_template}"),
+        with_header(problem, source, f"domains/{problem_template}", domain=domain),
     )

@@ -1,11 +1,9 @@
-"""The single strict Jinja environment over domains/, and rendered-file headers with body hashes."""
+"""The single strict Jinja environment over domains/ (the rendered files' headers are in
+:mod:`toolchain.render.header`)."""
 
 from __future__ import annotations
 
-import hashlib
 import os
-import re
-from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -13,13 +11,15 @@ from typing import Any
 import jinja2
 
 from toolchain.diagnostics import HanmlError, fail
+from toolchain.render.header import (  # the headers live without jinja2 (check reads them)
+    FileState as FileState,
+)
+from toolchain.render.header import body_hash as body_hash
+from toolchain.render.header import file_state as file_state
+from toolchain.render.header import with_header as with_header
 
 ROOT = Path(__file__).resolve().parents[2]
 DOMAINS = Path(os.environ.get("HANML_DOMAINS", ROOT / "domains"))
-
-HEADER_MARK = "// hanml: rendered from "
-HASH_MARK = "// hanml-body-sha256: "
-_HASH_LINE = re.compile(r"^// hanml-body-sha256: ([0-9a-f]{64})$", re.MULTILINE)
 
 
 @cache
@@ -60,37 +60,3 @@ def _tidy(text: str) -> str:
     while out and out[-1] == "":
         out.pop()
     return "\n".join(out) + "\n"
-
-
-def body_hash(body: str) -> str:
-    return hashlib.sha256(body.encode("utf-8")).hexdigest()
-
-
-def with_header(body: str, source: str, template: str) -> str:
-    """The rendered file: who made it, then the hash of everything below the header."""
-    header = (
-        f"{HEADER_MARK}{source} by {template}\n"
-        "// Edit freely: `hanml render` refuses to overwrite an edited file without --force.\n"
-        f"{HASH_MARK}{body_hash(body)}\n"
-    )
-    return header + body
-
-
-@dataclass(frozen=True)
-class FileState:
-    """What is on disk at a render target."""
-
-    exists: bool
-    rendered: bool  # carries a hanml header
-    edited: bool  # its body no longer matches the recorded hash
-
-
-def file_state(path: Path) -> FileState:
-    if not path.exists():
-        return FileState(False, False, False)
-    text = path.read_text(encoding="utf-8", errors="replace")
-    match = _HASH_LINE.search(text)
-    if not text.startswith(HEADER_MARK) or match is None:
-        return FileState(True, False, True)
-    body = text[match.end() + 1 :]
-    return FileState(True, True, body_hash(body) != match.group(1))
