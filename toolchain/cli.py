@@ -334,8 +334,10 @@ def _solve_and_print(
     max_depth: int | None,
     quiet: bool,
     output_format: str,
+    optimize: bool = False,
 ) -> None:
     """Plan, and print what the pipeline says of the plan (``pipeline.plan_output``)."""
+    extra = {"optimize": True} if optimize else {}
     with _progress(not quiet and sys.stderr.isatty()) as on_plan:
         job = pipeline.plan(
             inputs,
@@ -345,6 +347,7 @@ def _solve_and_print(
             max_depth=max_depth,
             on_plan=on_plan,
             started=STARTED,
+            **extra,
         )
     _emit(pipeline.plan_output(job, output_format))
 
@@ -369,6 +372,13 @@ def plan(
             help="text, json, raw, or ipc (the IPC 2020 hierarchical plan format).",
         ),
     ] = None,
+    optimize: Annotated[
+        bool,
+        typer.Option(
+            "--optimize",
+            help="Solve the model hanml optimize gives, map the plan back, validate it here.",
+        ),
+    ] = False,
 ) -> None:
     """Solve a mission (or planning files) with Aries and print the operator plan."""
     check_plan_options(mode=mode, timeout=timeout, max_depth=max_depth, model=model)
@@ -381,10 +391,43 @@ def plan(
         max_depth=max_depth,
         quiet=quiet,
         output_format=chosen,
+        optimize=optimize,
     )
 
 
 @app.command(cls=_Command)
+@guarded
+def optimize(
+    inputs: Files,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")],
+    only: Annotated[
+        str | None,
+        typer.Option("--only", help="Comma-separated transformations to run (default: all)."),
+    ] = None,
+    explain: Annotated[
+        bool, typer.Option("--explain", help="List each transformation: applied where, or why not.")
+    ] = False,
+    source: Annotated[
+        str | None, typer.Option("--from", help="The inputs' language (default: by suffix).")
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="Overwrite existing files in OUT.")
+    ] = False,
+) -> None:
+    """Rewrite a domain (and problem) with the paper's optimizations, into OUT/domain.EXT
+    (and OUT/problem.EXT), in the inputs' language."""
+    job = pipeline.optimize_files(inputs, out, only=only, source=source, force=force)
+    if explain:
+        sys.stdout.write(pipeline.explanation(job.optimization))
+    for path in job.written:
+        _err(f"wrote {path}")
+    if not job.written:
+        _err(f"the files in {out} are up to date")
+    applied = ", ".join(job.optimization.applied) or "none"
+    _err(f"applied: {applied}")
+
+
+@app.command()
 @guarded
 def convert(
     inputs: Files,

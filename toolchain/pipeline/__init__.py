@@ -2,13 +2,15 @@
 
 The jobs live by concern: :mod:`~toolchain.pipeline.sources` (reading planning files,
 missions and events; ``check``, ``fmt``, ``dump``), :mod:`~toolchain.pipeline.planning`
-(``plan``, ``validate``), :mod:`~toolchain.pipeline.conversion` (``convert``) and
+(``plan``, ``validate``), :mod:`~toolchain.pipeline.conversion` (``convert``),
+:mod:`~toolchain.pipeline.optimizing` (``optimize``) and
 :mod:`~toolchain.pipeline.missions` (``render``, ``replan``, ``advance``, ``show``). The CLI
 calls them through this module only, so its wiring is tested with them patched here.
 """
 
 from toolchain.pipeline.conversion import TARGET_SUFFIX, convert_files, converted
 from toolchain.pipeline.missions import NextMission, advance, render, replan, show
+from toolchain.pipeline.optimizing import OptimizeJob, explanation, optimize_files
 from toolchain.pipeline.outcome import Outcome
 from toolchain.pipeline.planning import (
     PLAN_FORMATS,
@@ -48,6 +50,7 @@ __all__ = [
     "TARGET_SUFFIX",
     "Formatted",
     "NextMission",
+    "OptimizeJob",
     "Outcome",
     "PlanJob",
     "ValidationJob",
@@ -55,6 +58,7 @@ __all__ = [
     "convert_files",
     "converted",
     "dump",
+    "explanation",
     "fmt",
     "format_file",
     "has_comments",
@@ -65,6 +69,7 @@ __all__ = [
     "load_mission",
     "minutes",
     "model_name",
+    "optimize_files",
     "output_format",
     "parse",
     "plan",

@@ -19,6 +19,7 @@ from toolchain.simplify import OperatorPlan
 from toolchain.validate import EXIT_INVALID_PLAN
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
+    from toolchain.reformulate import Optimization
     from toolchain.render.cohoma import ModelName
     from toolchain.solve import SolveResult
     from toolchain.validate import Report, Violation
@@ -38,6 +39,10 @@ class PlanJob:
     """The model that was solved (the IPC writer reads its HDDL spellings)."""
     validation: Report | None = None
     """The independent validator's verdict on the plan (toolchain.validate)."""
+    optimization: Optimization | None = None
+    """With ``--optimize``: the rewrite that was solved (``plan`` is mapped back from it)."""
+    own_validation: Report | None = None
+    """With ``--optimize``: the verdict on the planner's plan in the optimized model."""
 
     @property
     def violations(self) -> tuple[Violation, ...]:
@@ -104,6 +109,7 @@ def plan(
     max_depth: int | None = None,
     on_plan: Callable[[Fraction, float], None] | None = None,
     started: float | None = None,
+    optimize: bool = False,
 ) -> PlanJob:
     """Render (for a mission), convert, solve with Aries, validate and simplify.
 
@@ -111,6 +117,9 @@ def plan(
     (:func:`toolchain.render.cohoma.depth_bound`); for planning files it is the user's.
     The time limit counts from ``started`` (``time.monotonic()``; default: now), reading and
     converting included.
+    With ``optimize`` the model is rewritten by :mod:`toolchain.reformulate` first, the
+    optimized model is solved (within the depth bound, of that model) and its plan is
+    mapped back and validated against the original model.
     """
     import time
 
@@ -124,8 +133,16 @@ def plan(
         from toolchain.render.cohoma import depth_bound
 
         max_depth = depth_bound(mission)
+    optimization = None
+    target = checked
+    if optimize:
+        from toolchain.pipeline.optimizing import reformulated
+
+        optimization = reformulated(checked)
+        target = optimization.model
+        title += ", optimized by hanml"
     result = solve(
-        checked,
+        target,
         mode=mode,  # type: ignore[arg-type]
         timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
         max_depth=max_depth,
@@ -135,13 +152,18 @@ def plan(
     assert result.plan is not None
     vehicles = [v.name for v in mission.vehicles] if mission is not None else []
     mpu = mission.units.time if mission is not None else Fraction(1)
-    validation = check_plan(checked, result.plan, minutes_per_unit=mpu)
-    info: dict[str, object] = {"status": result.status, "optimality": _verdict(result)}
+    plan_, own = result.plan, None
+    if optimization is not None:
+        own = check_plan(target, result.plan, minutes_per_unit=mpu)
+        plan_ = optimization.map_back(result.plan)
+    validation = check_plan(checked, plan_, minutes_per_unit=mpu)
+    verdict = _verdict(result) + (" of the optimized model" if optimization is not None else "")
+    info: dict[str, object] = {"status": result.status, "optimality": verdict}
     if mission is not None:
         info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
     info["validated"] = validation.valid
-    operator = simplify(result.plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
-    return PlanJob(title, result, result.plan, operator, checked, validation)
+    operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)
+    return PlanJob(title, result, plan_, operator, checked, validation, optimization, own)
 
 
 def _verdict(result: SolveResult) -> str:
@@ -207,7 +229,16 @@ def plan_output(job: PlanJob, output_format: str = "text") -> Outcome:
         err += [f"  - {v.message}" for v in job.violations[:10]]
         if count > 10:
             err.append(f"  ... and {count - 10} more")
-        err.append("  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan")
+        if job.optimization is not None and job.own_validation is not None:
+            if job.own_validation.valid:
+                cause = "a wrong rewrite of the optimizer (a bug in hanml's reformulate)"
+            else:
+                cause = "invalid in the optimized model too: a bug in Aries or hanml's encoding"
+            err.append(f"  hint: the plan was mapped back from the optimized model: {cause}")
+        else:
+            err.append(
+                "  hint: this is a bug in Aries or in hanml's encoding; --raw prints the plan"
+            )
         out = plan_text(job, "raw") if output_format == "raw" else ""
         return Outcome(out, lines(*err), EXIT_INVALID_PLAN)
     out = plan_text(job, output_format)

@@ -37,18 +37,29 @@ __all__ = ["TRANSFORMATIONS", "Decision", "Optimization", "optimize"]
 
 
 def _pipeline() -> list[tuple[str, Transformation]]:
+    from toolchain.reformulate.cleanup import ground_static, static_conditions, unreachable
     from toolchain.reformulate.closure import close_moves
     from toolchain.reformulate.factoring import factor
     from toolchain.reformulate.goals import goals_as_conditions
 
     return [
+        ("unreachable", unreachable),
+        ("static-conditions", static_conditions),
         ("goals-as-conditions", goals_as_conditions),
         ("transitive-moves", close_moves),
         ("factoring", factor),
+        ("ground-static", ground_static),
     ]
 
 
-TRANSFORMATIONS: tuple[str, ...] = ("goals-as-conditions", "transitive-moves", "factoring")
+TRANSFORMATIONS: tuple[str, ...] = (
+    "unreachable",
+    "static-conditions",
+    "goals-as-conditions",
+    "transitive-moves",
+    "factoring",
+    "ground-static",
+)
 """Their names, in the order they run (``--only`` takes a comma-separated subset)."""
 
 

@@ -9,8 +9,8 @@ transformation and the checker never disagree on what a name denotes.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Literal
 
@@ -28,10 +28,11 @@ from toolchain.chronicles.model import (
     Subtask,
     ValueType,
 )
+from toolchain.chronicles.operators import Value
 from toolchain.chronicles.scope import Context, SymbolTable
 from toolchain.chronicles.timing import Anchor, TimeComparison, TimeError, comparison
 from toolchain.chronicles.walk import mentions_time, references
-from toolchain.validate.semantics import is_initial
+from toolchain.validate.semantics import World, is_initial
 
 Relation = Literal["<", "<="]
 
@@ -85,7 +86,8 @@ def ordering_pair(constraint: Constraint, context: Context) -> tuple[str, str, R
     if left.anchor.kind != "sub_end" or right.anchor.kind != "sub_start":
         return None
     assert left.anchor.label is not None and right.anchor.label is not None
-    return left.anchor.label, right.anchor.label, found.op  # type: ignore[return-value]
+    relation: Relation = "<" if found.op == "<" else "<="
+    return left.anchor.label, right.anchor.label, relation
 
 
 def orderings(chronicle: Chronicle, table: SymbolTable) -> Orderings:
@@ -229,6 +231,24 @@ class Analysis:
     def static(self) -> frozenset[str]:
         """Constants, and fluents nothing changes: their value is the initial one forever."""
         return frozenset(n for n in self.table.state_vars if n not in self.written)
+
+    @cached_property
+    def world(self) -> World:
+        """The problem's values, with the fluents nothing changes read as constants (their
+        initial value is their value forever)."""
+        domain = self.model.domain
+        keep = tuple(f for f in domain.fluents if f.name in self.written)
+        moved = tuple(f for f in domain.fluents if f.name not in self.written)
+        view = replace(
+            self.model, domain=replace(domain, constants=(*domain.constants, *moved), fluents=keep)
+        )
+        return World(view)
+
+    def evaluate(self, expr: Expr, chronicle: Chronicle | None, env: Mapping[str, Value]) -> Value:
+        """The value of a static expression in ``chronicle`` with parameters ``env``
+        (EvalError when it has none)."""
+        world = self.world
+        return world.static(expr, world.table.context(chronicle), env)
 
     def is_static(self, expr: Expr, context: Context) -> bool:
         """Reads no state variable that changes, and no time."""

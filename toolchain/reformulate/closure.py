@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from itertools import pairwise
 
 import networkx as nx
 
@@ -41,7 +42,6 @@ from toolchain.chronicles.model import (
     Lit,
     Model,
     Op,
-    Param,
     RealType,
     Ref,
     StateVar,
@@ -63,7 +63,7 @@ from toolchain.reformulate.core import (
     with_domain,
 )
 from toolchain.reformulate.patterns import Goto, GotoMethod, Move, goto_of, move_of
-from toolchain.validate.semantics import EvalError, World
+from toolchain.validate.semantics import EvalError
 
 NAME = "transitive-moves"
 
@@ -95,7 +95,9 @@ def close_moves(model: Model) -> Outcome:
                 task.name, analysis, moves
             ):
                 decisions.append(
-                    Decision(NAME, f"task {task.name}", False, f"not a go-to task: {goto}", task.span)
+                    Decision(
+                        NAME, f"task {task.name}", False, f"not a go-to task: {goto}", task.span
+                    )
                 )
             continue
         used = dict.fromkeys(m.move for m in goto.methods if m.kind != "arrived" and m.move)
@@ -121,18 +123,19 @@ def close_moves(model: Model) -> Outcome:
 
 
 def _used_in_recursions(analysis: Analysis) -> set[str]:
-    """Actions that are a subtask of a method which also calls its own task."""
+    """Actions that look like a step of a go-to recursion: one of the two subtasks of a
+    method whose other subtask is its own task."""
     out: set[str] = set()
     for method in analysis.model.domain.methods:
-        if method.task is not None and any(s.task == method.task.name for s in method.subtasks):
+        if method.task is None or len(method.subtasks) != 2:
+            continue
+        if any(s.task == method.task.name for s in method.subtasks):
             out.update(s.task for s in method.subtasks if s.task in analysis.table.actions)
     return out
 
 
 def _calls_a_move(task: str, analysis: Analysis, moves: dict[str, Move]) -> bool:
-    return any(
-        s.task in moves for m in analysis.methods_of.get(task, []) for s in m.subtasks
-    )
+    return any(s.task in moves for m in analysis.methods_of.get(task, []) for s in m.subtasks)
 
 
 def _refusal(move: Move, goto: Goto, analysis: Analysis) -> str | None:
@@ -142,7 +145,10 @@ def _refusal(move: Move, goto: Goto, analysis: Analysis) -> str | None:
     for chronicle, _ in analysis.callers(move.name):
         if chronicle.name not in mine:
             where = "the initial task network" if chronicle.kind == "initial" else chronicle.name
-            return f"{where} also uses it, outside {goto.task.name}: one move may not stand for several there"
+            return (
+                f"{where} also uses it, outside {goto.task.name}: one move may not stand for "
+                "several there"
+            )
     for other in goto.of_kind("then", "after"):
         if other.move == move.name:
             continue
@@ -173,12 +179,9 @@ class Graph:
     times: dict[tuple[str, str], Fraction]
 
 
-def _graphs(
-    move: Move, analysis: Analysis, world: World
-) -> dict[str | None, Graph] | str:
+def _graphs(move: Move, analysis: Analysis) -> dict[str | None, Graph] | str:
     """Per object (None: one graph for all, when the edges do not depend on it)."""
     table = analysis.table
-    context = table.context(move.action)
     obj_type, place_type = move.obj_type, move.place_type
     objects = [o.name for o in table.objects_of(obj_type.name)] if hasattr(obj_type, "name") else []
     places_v = table.values_of(place_type)
@@ -207,10 +210,10 @@ def _graphs(
                 elif objects:
                     env[move.obj] = objects[0]
                 try:
-                    if not all(world.static(e, context, env) is True for e in move.edge):
+                    if not all(analysis.evaluate(e, move.action, env) is True for e in move.edge):
                         continue
                     weight = (
-                        world.static(move.duration, context, env)
+                        analysis.evaluate(move.duration, move.action, env)
                         if move.duration is not None
                         else Fraction(0)
                     )
@@ -234,8 +237,7 @@ def _graphs(
 def _build(
     model: Model, move: Move, goto: Goto, analysis: Analysis, names: Names
 ) -> tuple[Model, ClosureInverse, str] | str:
-    world = World(model)
-    graphs = _graphs(move, Analysis(model), world)
+    graphs = _graphs(move, Analysis(model))
     if isinstance(graphs, str):
         return graphs
     action = move.action
@@ -308,9 +310,7 @@ def _build(
     return out, inverse, summary
 
 
-def _closed_action(
-    move: Move, reach: str, time: str | None, sig: tuple[Expr, ...]
-) -> Chronicle:
+def _closed_action(move: Move, reach: str, time: str | None, sig: tuple[Expr, ...]) -> Chronicle:
     action = move.action
     context_edge = set(map(id, move.edge))
     conditions = [c for c in action.conditions if id(c.expr) not in context_edge]
@@ -390,14 +390,10 @@ class _Mapping:
         self.plan = plan
         self.ids = Ids.of(plan)
         self.extra: list[TimedAction] = []
-        routes = {
-            a.id: self.route(a) for a in plan.actions if a.name == self.move.name
-        }
+        routes = {a.id: self.route(a) for a in plan.actions if a.name == self.move.name}
         longest = max((len(r) - 1 for r in routes.values()), default=1)
         self.step = event_gap(plan) / (2 * longest + 2)
-        self.expanded = {
-            a.id: self.expand(a, routes[a.id]) for a in plan.actions if a.id in routes
-        }
+        self.expanded = {a.id: self.expand(a, routes[a.id]) for a in plan.actions if a.id in routes}
 
     def run(self) -> Plan:
         actions: list[TimedAction] = []
@@ -435,10 +431,14 @@ class _Mapping:
             return [action]
         out: list[TimedAction] = []
         clock = action.start
-        for a, b in zip(route, route[1:], strict=False):
+        for a, b in pairwise(route):
             length = graph.edges[(a, b)]
             hop = TimedAction(
-                self.ids.fresh(action.id), clock, length, action.name, self.args(obj, a, b),
+                self.ids.fresh(action.id),
+                clock,
+                length,
+                action.name,
+                self.args(obj, a, b),
                 self.move.action,
             )
             out.append(hop)
@@ -535,7 +535,9 @@ class _Mapping:
                 )
                 continue
             if inner is None:  # no direct method: the object is already at h0
-                inner = self.arrived(self.task_args(node, a), gm.task_label, hop.start - self.step / 2)
+                inner = self.arrived(
+                    self.task_args(node, a), gm.task_label, hop.start - self.step / 2
+                )
             values = {**self.refines(gm, args), gm.step: a}
             inner = DecompositionNode(
                 "",

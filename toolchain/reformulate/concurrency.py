@@ -164,6 +164,7 @@ def interference(
         calls = list(_calls(chronicle, analysis, found.touch, found.hold, wanted))
         order = orderings(chronicle, analysis.table)
         where = "the initial task network" if chronicle.kind == "initial" else chronicle.name
+        tasks = {label_of(chronicle, i): s.task for i, s in enumerate(chronicle.subtasks)}
         for a, _, holds in calls:
             if not holds:
                 continue
@@ -172,8 +173,8 @@ def interference(
                     continue
                 if any(_may_share(x, y) for x in holds for y in touches):
                     return (
-                        f"in {where}, the subtasks {a} and {b} are not ordered and may both "
-                        f"involve one object's {position}"
+                        f"in {where}, the subtasks {a} ({tasks[a]}) and {b} ({tasks[b]}) are "
+                        f"not ordered and may both involve one object's {position}"
                     )
             own = [
                 c

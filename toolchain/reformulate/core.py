@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
+from itertools import pairwise
 from typing import Protocol
 
 from toolchain.chronicles.model import Chronicle, Domain, Model, Param
@@ -131,7 +132,7 @@ def event_gap(plan: Plan) -> Fraction:
     start or end), or 1 when there is none: what a rewrite may use to fit actions in
     without crossing any other event."""
     times = sorted({t for a in plan.actions for t in (a.start, a.end)})
-    gaps = [b - a for a, b in zip(times, times[1:], strict=False) if b > a]
+    gaps = [b - a for a, b in pairwise(times) if b > a]
     return min(gaps, default=Fraction(1))
 
 

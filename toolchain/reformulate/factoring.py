@@ -111,7 +111,14 @@ class Candidate:
         return self.method.subtasks[self.index]
 
     def key(self, recursive: bool) -> tuple[object, ...]:
-        return (recursive, self.position, self.call.task, self.shape, self.free_types, self.relation)
+        return (
+            recursive,
+            self.position,
+            self.call.task,
+            self.shape,
+            self.free_types,
+            self.relation,
+        )
 
 
 @dataclass(frozen=True)
@@ -185,9 +192,7 @@ def factor(model: Model) -> Outcome:
             added_methods.append(rewrite.step)
             replaced.update({m.name: m for m in rewrite.members})
             inverses.append(rewrite.inverse)
-            decisions.append(
-                Decision(NAME, f"task {task.name}", True, rewrite.summary, task.span)
-            )
+            decisions.append(Decision(NAME, f"task {task.name}", True, rewrite.summary, task.span))
         for why in refusals:
             decisions.append(Decision(NAME, f"task {task.name}", False, why, task.span))
     if not added_methods:
@@ -251,7 +256,8 @@ def _candidates(
                 continue
             relation = relations.pop()
             assert relation is not None
-            found = _fit(method, index, position, relation, order, task_index, analysis)  # type: ignore[arg-type]
+            where: Position = "last" if position == "last" else "first"
+            found = _fit(method, index, where, relation, order, task_index, analysis)
             if isinstance(found, str):
                 reasons.append(found)
             else:
@@ -426,16 +432,12 @@ def _rewrite(task: TaskDecl, group: list[Candidate], names: Names, tie: bool) ->
         else:
             shared_args.append(arg)
     shared_call = Subtask(shared_label, first.call.task, tuple(shared_args), first.call.span)
-    if first.position == "last":
-        subtasks = (once_call, shared_call)
-    else:
-        subtasks = (shared_call, once_call)
+    last = first.position == "last"
+    subtasks = (once_call, shared_call) if last else (shared_call, once_call)
     before, after = "s1", "s2"
     constraints = [Constraint(_precedes(before, after, first.relation))]
     if first.position == "last" and tie and any(c.ties_start for c in group):
-        constraints.append(
-            Constraint(Op("==", (Ref("start", (Ref(once_label),)), Ref("start"))))
-        )
+        constraints.append(Constraint(Op("==", (Ref("start", (Ref(once_label),)), Ref("start")))))
     conditions = _step_conditions(task, group, free)
     step = Chronicle(
         kind="method",
@@ -491,9 +493,7 @@ def _everyone_has(
 ) -> bool:
     for c in group:
         mapping = _renaming(c, task, free)
-        mine = {
-            print_expr(substitute(m.expr, mapping)) for m in c.moved if m.interval == interval
-        }
+        mine = {print_expr(substitute(m.expr, mapping)) for m in c.moved if m.interval == interval}
         if print_expr(expr) not in mine:
             return False
     return True

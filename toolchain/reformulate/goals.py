@@ -61,9 +61,7 @@ def goals_as_conditions(model: Model) -> Outcome:
     init = model.problem.init
     if not init.subtasks:
         return Outcome(model, (Decision(NAME, "the problem", False, "it has no goal tasks"),))
-    moves = {
-        a.name: m for a in model.domain.actions if isinstance(m := move_of(a, analysis), Move)
-    }
+    moves = {a.name: m for a in model.domain.actions if isinstance(m := move_of(a, analysis), Move)}
     decisions: list[Decision] = []
     inverses: list[GoalInverse] = []
     drop: set[int] = set()
@@ -273,7 +271,5 @@ class GoalInverse:
             self.label, self.label, self.subtask.task, args, method.name, margs, children
         )
         rank = {lbl: i for i, lbl in enumerate(self.order)}
-        roots = sorted(
-            (*plan.decomposition, node), key=lambda n: rank.get(n.label, len(rank))
-        )
+        roots = sorted((*plan.decomposition, node), key=lambda n: rank.get(n.label, len(rank)))
         return Plan(tuple(actions), renumber(roots))

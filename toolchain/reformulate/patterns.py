@@ -117,13 +117,19 @@ def move_of(action: Chronicle, analysis: Analysis) -> Move | str:
             e.value: e for e in effects if isinstance(e.value, Lit) and e.value.kind == "bool"
         }
         gone, came = by_value.get(Lit(False)), by_value.get(Lit(True))
-        if gone is not None and came is not None and gone.target.name == came.target.name:
-            if gone.interval == came.interval and len(gone.target.args) == 2:
-                o1, f = (bare_name(a) for a in gone.target.args)
-                o2, t = (bare_name(a) for a in came.target.args)
-                if o1 is not None and o1 == o2:
-                    relational = True
-                    obj, position, src, dst = o1, came.target.name, f, t
+        same = (
+            gone is not None
+            and came is not None
+            and gone.target.name == came.target.name
+            and gone.interval == came.interval
+            and len(gone.target.args) == 2
+        )
+        if same and gone is not None and came is not None:
+            o1, f = (bare_name(a) for a in gone.target.args)
+            o2, t = (bare_name(a) for a in came.target.args)
+            if o1 is not None and o1 == o2:
+                relational = True
+                obj, position, src, dst = o1, came.target.name, f, t
     if obj is None or position is None or dst not in names:
         return "it does not change one position and nothing else"
     context = analysis.table.context(action)
@@ -283,7 +289,10 @@ def _classify(
         again = [bare_name(a) for a in call.args]
         lbl_m = moving[0][0]
         if again == refines and order.relation(lbl_m, lbl_g) is not None:
-            kind, target, step = "then", _target_of(refines, index, obj, again, None), dst
+            found_target = _target_of(refines, obj)
+            if found_target is None:
+                return "does not say which argument is the target"
+            kind, target, step = "then", found_target, dst
             if src in index or dst in index:
                 return "moves between the task's own arguments"
         elif order.relation(lbl_g, lbl_m) is not None and dst in index and src not in index:
@@ -293,13 +302,15 @@ def _classify(
             kind, target, step = "after", dst, src
         else:
             return "does not order the move and the task again"
-        if target is None:
-            return "does not say which argument is the target"
     for condition in method.conditions:
         read = _position_read(condition.expr, move.position)
-        if read is not None and read[1] == obj and condition.interval.is_point:
-            if kind in ("then", "direct") and read[2] == src and _is_start(condition):
-                continue
+        if (
+            read is not None
+            and (read[1], read[2]) == (obj, src)
+            and kind in ("then", "direct")
+            and _is_start(condition)
+        ):
+            continue
         negated = _negated_position(condition.expr, move.position)
         if negated == (obj, target) and _is_start(condition):
             continue
@@ -336,9 +347,7 @@ def _classify(
     )
 
 
-def _target_of(
-    refines: list[str | None], index: dict[str, int], obj: str, again: list[str | None], _: None
-) -> str | None:
+def _target_of(refines: list[str | None], obj: str) -> str | None:
     """The task parameter that is the target: the one that is not the object (with two)."""
     rest = [n for n in refines if n is not None and n != obj]
     return rest[0] if len(rest) == 1 else None
