@@ -101,6 +101,9 @@ class SolveResult:
     """The panics of Aries runs that were started again (:data:`CRASH_RETRIES`)."""
     final_crash: bool = False
     """The last run crashed too: ``plan`` is the best found before, not proven."""
+    engine_status: str = ""
+    """Aries's last status, as unified-planning names it (``SOLVED_OPTIMALLY``,
+    ``UNSOLVABLE_PROVEN``, ``TIMEOUT``, …; ``CRASHED`` after a final crash)."""
 
     @property
     def exit_code(self) -> int:
@@ -440,6 +443,7 @@ class _Run:
             up_plan=self.best_up,
             crashes=crashes,
             final_crash=final == "CRASHED",
+            engine_status=final,
         )
 
 

@@ -20,6 +20,7 @@ from toolchain.validate import EXIT_INVALID_PLAN
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.reformulate import Optimization
+    from toolchain.pipeline.routing import RouteRun
     from toolchain.render.cohoma import ModelName
     from toolchain.solve import SolveResult
     from toolchain.validate import Report, Violation
@@ -32,7 +33,9 @@ class PlanJob:
     """A solved plan, ready to present."""
 
     title: str
-    result: SolveResult
+    result: SolveResult | None
+    """Aries's result (None: the route model's first plan was already proven optimal, or
+    ``--mode first`` asked for it)."""
     plan: Plan
     operator: OperatorPlan
     model: Model | None = None
@@ -43,6 +46,8 @@ class PlanJob:
     """With ``--optimize``: the rewrite that was solved (``plan`` is mapped back from it)."""
     own_validation: Report | None = None
     """With ``--optimize``: the verdict on the planner's plan in the optimized model."""
+    route: RouteRun | None = None
+    """The route model's routes, bounds and verdict (toolchain.pipeline.routing)."""
 
     @property
     def violations(self) -> tuple[Violation, ...]:
@@ -56,13 +61,13 @@ def template_bug(errors: Sequence[Diagnostic]) -> HanmlError:
 
 
 def model_name(model: str) -> ModelName:
-    """A model the templates know (natural or optimized), else a HanmlError."""
+    """A model the templates know (natural, optimized or route), else a HanmlError."""
     from toolchain.render.cohoma import MODELS
 
     for known in MODELS:
         if model == known:
             return known
-    raise HanmlError(f"unknown model {model!r} (choose {' or '.join(MODELS)})")
+    raise HanmlError(f"unknown model {model!r} (choose {', '.join(MODELS[:-1])} or {MODELS[-1]})")
 
 
 def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str, Model]:
@@ -72,6 +77,10 @@ def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str
     from toolchain.chronicles.check import check
     from toolchain.render.cohoma import render_model
 
+    if model == "route":
+        from toolchain.pipeline.routing import rendered_route
+
+        return rendered_route(mission, mission_path)
     domain, problem = render_model(mission, model_name(model), str(mission_path))
     parsed = parse_sources(
         [
@@ -110,6 +119,7 @@ def plan(
     on_plan: Callable[[Fraction, float], None] | None = None,
     started: float | None = None,
     optimize: bool = False,
+    on_bound: Callable[[Fraction], None] | None = None,
 ) -> PlanJob:
     """Render (for a mission), convert, solve with Aries, validate and simplify.
 
@@ -120,6 +130,8 @@ def plan(
     With ``optimize`` the model is rewritten by :mod:`toolchain.reformulate` first, the
     optimized model is solved (within the depth bound, of that model) and its plan is
     mapped back and validated against the original model.
+    The route model plans a mission its own way (:mod:`toolchain.pipeline.routing`);
+    ``on_bound`` hears its lower bound.
     """
     import time
 
@@ -128,6 +140,12 @@ def plan(
     from toolchain.validate import check_plan
 
     started = time.monotonic() if started is None else started
+    if model == "route" and _mission_input(inputs):
+        from toolchain.pipeline.routing import route_job
+
+        if optimize:
+            raise HanmlError("--optimize rewrites planning files; the route model is not one")
+        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started)
     checked, title, mission = planning_model(inputs, model)
     if mission is not None and max_depth is None and mode != "first":
         from toolchain.render.cohoma import depth_bound
@@ -164,6 +182,10 @@ def plan(
     info["validated"] = validation.valid
     operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)
     return PlanJob(title, result, plan_, operator, checked, validation, optimization, own)
+
+
+def _mission_input(inputs: Sequence[str | Path]) -> bool:
+    return len(inputs) == 1 and Path(inputs[0]).suffix.lower() == ".toml"
 
 
 def _verdict(result: SolveResult) -> str:

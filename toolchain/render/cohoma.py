@@ -9,8 +9,9 @@ from typing import Any, Literal
 from toolchain.diagnostics import HanmlError
 from toolchain.mission import Edge, Mission
 
-ModelName = Literal["natural", "optimized"]
-MODELS: tuple[ModelName, ...] = ("natural", "optimized")
+ModelName = Literal["natural", "optimized", "route"]
+MODELS: tuple[ModelName, ...] = ("natural", "optimized", "route")
+"""The paper's two models, and the route model (docs/model.md; render/route.py)."""
 
 # Sound reformulations of the optimized model (docs/model.md, "Tightening the optimized
 # model"); the natural model is the paper's and gets none.
@@ -204,6 +205,12 @@ def render_model(
 
     if model not in MODELS:
         raise HanmlError(f"unknown model {model!r} (known: {', '.join(MODELS)})")
+    if model == "route":
+        from toolchain.render.route import render_route
+
+        if tight:
+            raise HanmlError("the route model takes no tightening")
+        return render_route(mission, source)
     domain_template = f"cohoma/{model}.anml.j2"
     problem_template = "cohoma/problem.anml.j2"
     if tight is None:

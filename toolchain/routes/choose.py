@@ -1,0 +1,106 @@
+"""Choosing the route model's routes: the heuristic's first schedule on the best-bound
+routes, then every route whose bound is below its makespan (the only ones that could do
+better), its own route included."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+
+from toolchain.diagnostics import Diagnostic, HanmlError
+from toolchain.mission import Mission
+from toolchain.routes.bounds import NEVER, Bounds
+from toolchain.routes.candidates import Candidates, Route, candidates
+from toolchain.routes.heuristic import ROUTES_TRIED, first_schedule
+from toolchain.routes.problem import TICKS, Group, RouteProblem
+from toolchain.routes.schedule import Schedule
+from toolchain.routes.selection import Selection
+
+MODEL_ROUTES = 50
+"""At most this many routes per group in the rendered model (the best bounds first)."""
+
+EXIT_NO_PLAN = 4
+"""The exit code of "no plan exists" (``toolchain.solve.EXIT_UNSOLVABLE``)."""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """What the route model is rendered from: the routes, and the heuristic's schedule on
+    one of them (its makespan bounds the search)."""
+
+    problem: RouteProblem
+    bounds: Bounds
+    selection: Selection
+    schedule: Schedule
+    seconds: float  # spent choosing, the heuristic included
+
+    @property
+    def lower_bound(self) -> Fraction:
+        return self.selection.lower_bound()
+
+
+def choose(mission: Mission, cap: int = MODEL_ROUTES) -> Choice:
+    """The routes to model. Raises HanmlError (exit 4) when no plan exists: a group has no
+    route whose needs the fleet can all meet."""
+    started = time.perf_counter()
+    problem = RouteProblem(mission)
+    if not problem.groups:
+        raise HanmlError(
+            "the route model plans the journeys of human groups: this mission's objective "
+            "names none",
+            exit_code=1,
+        )
+    bounds = Bounds(problem)
+    quick = [candidates(bounds, g, None, ROUTES_TRIED, tight=False) for g in problem.groups]
+    for c in quick:
+        if not c.routes:
+            raise _no_route(problem, bounds, c.group, c.closed)
+    schedule = first_schedule(bounds, quick)
+    assert schedule is not None  # every route listed has needs the fleet can meet
+    kept = []
+    used = []  # the schedule's routes, as the selection holds them (with their tight bound)
+    for c, route in zip(quick, schedule.routes, strict=True):
+        below = candidates(bounds, c.group, schedule.makespan, cap)
+        mine = next((r for r in below.routes if r.hops == route.hops), None)
+        if mine is None:  # its bound is the makespan: nothing on it can do better
+            mine = Route(route.group, route.hops, Fraction(bounds.tight(route.hops), TICKS))
+            below = Candidates(c.group, (*below.routes, mine), below.closed, below.limit)
+        kept.append(below)
+        used.append(mine)
+    schedule = Schedule(tuple(used), schedule.jobs, schedule.walks)
+    selection = Selection(problem, tuple(kept))
+    return Choice(problem, bounds, selection, schedule, time.perf_counter() - started)
+
+
+def _no_route(problem: RouteProblem, bounds: Bounds, group: Group, closed: bool) -> HanmlError:
+    """Why no plan exists (or why none was found)."""
+    if not closed:
+        return HanmlError(
+            f"no route for {group.name} found within the search limits (the route model looks "
+            "at the best routes first)",
+            exit_code=EXIT_NO_PLAN,
+        )
+    import networkx as nx
+
+    graph = problem.walkable(group)
+    why = "no robot of the fleet can meet what its routes need"
+    try:
+        path = nx.shortest_path(graph, group.start, group.goal, weight="weight")
+    except (nx.NetworkXNoPath, nx.NodeNotFound):
+        path = []
+    for hop in problem.hops(group, tuple(path)):
+        impossible = [n for n in hop.needs if bounds.ready(n) >= NEVER]
+        if impossible:
+            why = f"on its shortest route, {', '.join(map(str, impossible))}: no robot can"
+            break
+    return HanmlError(
+        [
+            Diagnostic(
+                None,
+                f"no plan exists: every route of {group.name} from {group.start} to "
+                f"{group.goal} needs something no robot can do ({why})",
+            )
+        ],
+        exit_code=EXIT_NO_PLAN,
+    )
