@@ -40,6 +40,7 @@ KINDS = (
     Kind("UGV", "roll", True, Fraction(1), Fraction(1), ("ground",)),
 )
 TRAP = ObstacleType("Trap", "Obstacle", ("UAV", "UGV"), 15, True)
+JAMMER = ObstacleType("Jammer", "Obstacle", ("UAV",), 10, False)  # made safe from a distance
 
 
 def name(row: int, col: int) -> str:
@@ -53,6 +54,7 @@ def arena(
     uavs: int = 1,
     ugvs: int = 1,
     traps: int = 2,
+    jammers: int = 0,
     seed: int = 0,
     jitter: float = 0.6,
     uav_only: float = 0.1,
@@ -97,7 +99,7 @@ def arena(
         kinds = ("UAV",) if (a, b) in cliffs else ("Humans", "UAV", "UGV")
         edges.append(Edge(name(*a), name(*b), length, kinds))
     inner = [p for p in where if p not in (start, goal)]
-    trapped = rng.sample(inner, min(traps, len(inner)))
+    trapped = rng.sample(inner, min(traps + jammers, len(inner)))
     here = name(*start)
     corners = [name(*start), name(0, width - 1), name(height - 1, 0), name(*goal)]
 
@@ -116,9 +118,13 @@ def arena(
         kinds=fleet_kinds,
         edges=tuple(edges),
         vehicles=tuple(vehicles),
-        obstacle_types=(TRAP,),
+        obstacle_types=(TRAP, JAMMER) if jammers else (TRAP,),
         obstacles=tuple(
-            Obstacle(f"trap{i + 1}", "Trap", name(*p)) for i, p in enumerate(sorted(trapped))
+            Obstacle(f"trap{i + 1}", "Trap", name(*p)) for i, p in enumerate(trapped[:traps])
+        )
+        + tuple(
+            Obstacle(f"jammer{i + 1}", "Jammer", name(*p))
+            for i, p in enumerate(trapped[traps:])
         ),
         objective=(Goal("H", name(*goal)),),
     )
@@ -132,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--uavs", type=int, default=1)
     parser.add_argument("--ugvs", type=int, default=1)
     parser.add_argument("--traps", type=int, default=2)
+    parser.add_argument("--jammers", type=int, default=0, help="secured from a distance")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--explore-pace", type=Fraction, default=None, help="min per 100 m")
     parser.add_argument("--spread", action="store_true", help="robots start at the corners")
@@ -142,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         uavs=args.uavs,
         ugvs=args.ugvs,
         traps=args.traps,
+        jammers=args.jammers,
         seed=args.seed,
         explore_pace=args.explore_pace,
         spread=args.spread,

@@ -125,6 +125,7 @@ def test_plan_passes_its_options_on(calls: Calls) -> None:
         "max_depth": 4,
         "on_plan": None,  # -q, and stderr is not a terminal here anyway
         "started": cli.STARTED,  # the time limit counts from the command's start
+        "on_bound": None,
     }
     defaults = runner.invoke(app, ["plan", "m.toml"])
     assert defaults.exit_code == 0
@@ -135,6 +136,7 @@ def test_plan_passes_its_options_on(calls: Calls) -> None:
         "max_depth": None,
         "on_plan": None,
         "started": cli.STARTED,
+        "on_bound": None,
     }
 
 

@@ -19,7 +19,7 @@ STEPS = [p for p in MISSIONS if p.parent.name == "cohoma" and p.stem.startswith(
 runner = CliRunner()
 
 
-@pytest.mark.parametrize("model", ["natural", "optimized"])
+@pytest.mark.parametrize("model", ["natural", "optimized", "route"])
 @pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
 def test_every_mission_renders_and_checks_clean(mission: Path, model: str, tmp_path: Path) -> None:
     written = pipeline.render(mission, model, tmp_path)

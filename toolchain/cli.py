@@ -233,9 +233,34 @@ def render(
         _err(f"{out}/domain.anml and {out}/problem.anml are up to date")
 
 
+class _Live:
+    """What the progress line says: the best makespan so far and the lower bound."""
+
+    def __init__(self, show: Callable[[str], None]) -> None:
+        self.show = show
+        self.best: Fraction | None = None
+        self.lower: Fraction | None = None
+
+    def plan(self, makespan: Fraction, elapsed: float) -> None:
+        self.best = makespan
+        self._say()
+
+    def bound(self, lower: Fraction) -> None:
+        self.lower = lower
+        self._say()
+
+    def _say(self) -> None:
+        text = "solving with Aries"
+        text += ", no plan yet" if self.best is None else f", best makespan {float(self.best):g}"
+        if self.lower is not None:
+            text += f", lower bound {float(self.lower):g}"
+        self.show(text)
+
+
 @contextmanager
-def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | None]:
-    """A live line on stderr (elapsed time, best makespan so far) while Aries works."""
+def _progress(enabled: bool) -> Iterator[_Live | None]:
+    """A live line on stderr (elapsed time, best makespan so far, lower bound) while Aries
+    works."""
     if not enabled:
         yield None
         return
@@ -251,12 +276,7 @@ def _progress(enabled: bool) -> Iterator[Callable[[Fraction, float], None] | Non
         transient=True,
     ) as progress:
         task = progress.add_task("solving with Aries, no plan yet", total=None)
-
-        def update(makespan: Fraction, elapsed: float) -> None:
-            best = f"{float(makespan):g}"
-            progress.update(task, description=f"solving with Aries, best makespan {best}")
-
-        yield update
+        yield _Live(lambda text: progress.update(task, description=text))
 
 
 def _refuse(option: str, value: object, rule: str) -> None:
@@ -338,15 +358,16 @@ def _solve_and_print(
 ) -> None:
     """Plan, and print what the pipeline says of the plan (``pipeline.plan_output``)."""
     extra = {"optimize": True} if optimize else {}
-    with _progress(not quiet and sys.stderr.isatty()) as on_plan:
+    with _progress(not quiet and sys.stderr.isatty()) as live:
         job = pipeline.plan(
             inputs,
             model=model,
             mode=mode,
             timeout=timeout,
             max_depth=max_depth,
-            on_plan=on_plan,
             started=STARTED,
+            on_plan=None if live is None else live.plan,
+            on_bound=None if live is None else live.bound,
             **extra,
         )
     _emit(pipeline.plan_output(job, output_format))

@@ -37,6 +37,8 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
             lines.append(f"{who:<{width}}  {span}  {step.text}")
     verdict = plan.info.get("optimality")
     lines += ["", f"makespan {clock(plan.makespan * mpu)}" + (f" ({verdict})" if verdict else "")]
+    if plan.info.get("certificate"):
+        lines.append(f"why: {plan.info['certificate']}")
     return "\n".join(lines) + "\n"
 
 

@@ -12,13 +12,20 @@ from toolchain.diagnostics import Diagnostic, HanmlError
 from toolchain.mission import Mission
 from toolchain.routes.bounds import NEVER, Bounds
 from toolchain.routes.candidates import Candidates, Route, candidates
-from toolchain.routes.heuristic import ROUTES_TRIED, first_schedule
+from toolchain.routes.heuristic import ROUTES_TRIED, first_schedules
+from toolchain.routes.improve import improve
 from toolchain.routes.problem import TICKS, Group, RouteProblem
 from toolchain.routes.schedule import Schedule
 from toolchain.routes.selection import Selection
 
 MODEL_ROUTES = 50
 """At most this many routes per group in the rendered model (the best bounds first)."""
+
+IMPROVE_SECONDS = 0.3
+"""The local search's time on the first schedules (toolchain.routes.improve)..."""
+
+IMPROVED = 3
+"""... the greedy schedules of the best this many route choices."""
 
 EXIT_NO_PLAN = 4
 """The exit code of "no plan exists" (``toolchain.solve.EXIT_UNSOLVABLE``)."""
@@ -40,10 +47,12 @@ class Choice:
         return self.selection.lower_bound()
 
 
-def choose(mission: Mission, cap: int = MODEL_ROUTES) -> Choice:
-    """The routes to model. Raises HanmlError (exit 4) when no plan exists: a group has no
-    route whose needs the fleet can all meet."""
+def choose(mission: Mission, cap: int | None = None) -> Choice:
+    """The routes to model (at most ``cap`` per group, default MODEL_ROUTES). Raises
+    HanmlError (exit 4) when no plan exists: a group has no route whose needs the fleet can
+    all meet."""
     started = time.perf_counter()
+    cap = MODEL_ROUTES if cap is None else cap
     problem = RouteProblem(mission)
     if not problem.groups:
         raise HanmlError(
@@ -56,8 +65,14 @@ def choose(mission: Mission, cap: int = MODEL_ROUTES) -> Choice:
     for c in quick:
         if not c.routes:
             raise _no_route(problem, bounds, c.group, c.closed)
-    schedule = first_schedule(bounds, quick)
-    assert schedule is not None  # every route listed has needs the fleet can meet
+    greedy = first_schedules(bounds, quick)
+    assert greedy  # every route listed has needs the fleet can meet
+    floor = max(b for c in quick if (b := c.best_bound) is not None)  # cheap bounds
+    tries = greedy[:IMPROVED]
+    schedule = min(
+        (improve(bounds, s, IMPROVE_SECONDS / len(tries), floor) for s in tries),
+        key=lambda s: s.makespan,
+    )
     kept = []
     used = []  # the schedule's routes, as the selection holds them (with their tight bound)
     for c, route in zip(quick, schedule.routes, strict=True):

@@ -130,29 +130,34 @@ def greedy(
     return Schedule(tuple(routes), tuple(jobs.values()), tuple(walks))
 
 
-def first_schedule(
+def first_schedules(
     bounds: Bounds, groups: Sequence[Candidates], tried: int = ROUTES_TRIED
-) -> Schedule | None:
-    """The best greedy schedule found: each group's best-bound route first, then each group
-    in turn tries its next routes with the others kept (coordinate descent)."""
+) -> list[Schedule]:
+    """Greedy schedules, best first, one per combination of routes tried: each group's
+    best-bound route first, then each group in turn tries its next routes with the others
+    kept (coordinate descent)."""
     if any(not c.routes for c in groups):
-        return None
-    chosen = [c.routes[0] for c in groups]
-    best: Schedule | None = None
+        return []
+    found: dict[tuple[Route, ...], Schedule] = {}
 
     def attempt(routes: list[Route]) -> None:
-        nonlocal best
         for order in ORDERS:
             schedule = greedy(bounds, routes, order)
-            if schedule is not None and (best is None or schedule.makespan < best.makespan):
-                best = schedule
+            key = tuple(routes)
+            if schedule is not None and (
+                key not in found or schedule.makespan < found[key].makespan
+            ):
+                found[key] = schedule
 
+    chosen = [c.routes[0] for c in groups]
     attempt(chosen)
     for g, c in enumerate(groups):
+        best = min(found.values(), key=lambda s: s.makespan, default=None)
         for route in c.routes[1:tried]:
             if best is not None and route.bound >= best.makespan:
                 break  # no schedule on it can be better
             attempt([*chosen[:g], route, *chosen[g + 1 :]])
+        best = min(found.values(), key=lambda s: s.makespan, default=None)
         if best is not None:
             chosen = list(best.routes)
-    return best
+    return sorted(found.values(), key=lambda s: s.makespan)

@@ -1,0 +1,131 @@
+"""A brute-force optimum for tiny missions, written apart from toolchain.routes: every simple
+route of every group, every assignment of what the walks need to the robots, in every
+order, each robot doing its jobs as early as it can (one shortest move before a job, one
+tick between dependent events, as Aries schedules them). Exponential: for a handful of
+needs only."""
+
+from __future__ import annotations
+
+import itertools
+from fractions import Fraction
+
+import networkx as nx
+
+from toolchain.mission import Mission
+
+TICK = Fraction(1, 10)
+
+
+def _moves(mission: Mission, kind: str) -> dict[str, dict[str, int]]:
+    graph = nx.Graph()
+    graph.add_nodes_from(loc.name for loc in mission.locations)
+    for e in mission.edges_for(kind):
+        graph.add_edge(e.a, e.b, weight=mission.duration(kind, e))
+    return {a: dict(d) for a, d in nx.all_pairs_dijkstra_path_length(graph)}
+
+
+def optimum(mission: Mission) -> Fraction:
+    """The smallest makespan, in time units with ticks, over the plans described above."""
+    blocking = {o.at: o for o in mission.unsecured_obstacles}
+    groups = [(g.vehicle, mission.vehicle(g.vehicle).at, g.at) for g in mission.objective]
+    robots = list(mission.robots)
+    moves = {k.name: _moves(mission, k.name) for k in mission.robot_kinds}
+
+    def routes(who: str, start: str, goal: str) -> list[list[str]]:
+        kind = mission.kind_of(who)
+        graph = nx.Graph([e.ends for e in mission.edges_for(kind)])
+        if start == goal:
+            return [[start]]
+        return [list(p) for p in nx.all_simple_paths(graph, start, goal)]
+
+    best: Fraction | None = None
+    for chosen in itertools.product(*(routes(*g) for g in groups)):
+        hop_needs: list[list[list[tuple]]] = []  # group -> hop -> needs
+        needs: list[tuple] = []
+        for path in chosen:
+            per_hop = []
+            for i, (f, t) in enumerate(itertools.pairwise(path)):
+                edge = mission.edge(f, t)
+                here = [
+                    ("explore", mode, edge)
+                    for mode in ("air", "ground")
+                    if not mission.is_explored(edge, mode)  # type: ignore[arg-type]
+                ]
+                for place in (f, t) if i == 0 else (t,):
+                    if place in blocking:
+                        here.append(("secure", blocking[place]))
+                per_hop.append(here)
+                needs += [n for n in here if n not in needs]
+            hop_needs.append(per_hop)
+        for ends in _all_schedules(mission, robots, moves, needs):
+            if ends is None:
+                continue
+            makespan = max(ends.values(), default=Fraction(0))
+            for (who, _, _), path, per_hop in zip(groups, chosen, hop_needs, strict=True):
+                time = Fraction(0)
+                for i, (f, t) in enumerate(itertools.pairwise(path)):
+                    start = time if i == 0 else time + TICK
+                    for n in per_hop[i]:
+                        start = max(start, ends[n] + TICK)
+                    time = start + mission.duration(mission.kind_of(who), (f, t))
+                makespan = max(makespan, time)
+            if best is None or makespan < best:
+                best = makespan
+    assert best is not None, "no plan"
+    return best
+
+
+def _all_schedules(mission, robots, moves, needs):  # type: ignore[no-untyped-def]
+    """The end time of every need, for every way of doing them (None for impossible ones)."""
+    occupying = []
+    ends0: dict = {}
+    for n in needs:
+        if n[0] == "secure" and not mission.obstacle_type(n[1].type).on_site:
+            able = [r for r in robots if r.kind in mission.obstacle_type(n[1].type).secured_by]
+            if not able:
+                yield None
+                return
+            ends0[n] = Fraction(mission.obstacle_type(n[1].type).secure_duration)
+        else:
+            occupying.append(n)
+
+    def options(n, robot):  # (start place, end place, minutes)
+        kind = mission.kind_of(robot)
+        if n[0] == "explore":
+            _, mode, edge = n
+            if mode not in kind.explores or not mission.can_use(kind, edge):
+                return []
+            minutes = mission.explore_duration(kind, edge)
+            return [(edge.a, edge.b, minutes), (edge.b, edge.a, minutes)]
+        obstacle = n[1]
+        otype = mission.obstacle_type(obstacle.type)
+        if robot.kind not in otype.secured_by:
+            return []
+        return [(obstacle.at, obstacle.at, otype.secure_duration)]
+
+    state = {r.name: (r.at, Fraction(0)) for r in robots}  # where, free from
+
+    def extend(left: list, ends: dict):  # type: ignore[no-untyped-def]
+        if not left:
+            yield dict(ends)
+            return
+        for n in left:
+            rest = [m for m in left if m is not n]
+            for robot in robots:
+                at, free = state[robot.name]
+                for a, b, minutes in options(n, robot):
+                    if at == a:
+                        start = free
+                    else:
+                        d = moves[robot.kind][at].get(a)
+                        if d is None:
+                            continue
+                        start = free + d + TICK
+                    end = start + minutes
+                    state[robot.name] = (b, end + TICK)
+                    ends[n] = end
+                    yield from extend(rest, ends)
+                    del ends[n]
+                    state[robot.name] = (at, free)
+
+    yield from extend(occupying, ends0)
