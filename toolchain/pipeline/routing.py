@@ -77,11 +77,16 @@ class RouteRun:
 
 
 def with_deadline(model: Model, labels: list[str], deadline: int) -> Model:
-    """``model`` with every task of the initial chronicle named in ``labels`` ending before
-    ``deadline`` (time units): only plans better than that deadline remain."""
+    """``model`` with every task of the initial chronicle named in ``labels`` ending at
+    ``deadline`` (whole time units) at the latest.
+
+    Aries reads an integer bound in whole units (``end(t) < 46`` is ``end(t) <= 45``, measured
+    on step 3) and refuses a fractional one, so a deadline cannot exclude plans tick by tick:
+    the caller gives one that keeps its own plan (``ceil`` of its makespan), and the deadline
+    only narrows the search, it proves nothing by itself."""
     init = model.problem.init
     added = tuple(
-        Constraint(Op("<", (Ref("end", (Ref(label),)), Lit(deadline)))) for label in labels
+        Constraint(Op("<=", (Ref("end", (Ref(label),)), Lit(deadline)))) for label in labels
     )
     problem = dataclasses.replace(
         model.problem, init=dataclasses.replace(init, constraints=init.constraints + added)
@@ -115,6 +120,7 @@ def route_job(
     timeout: float | None,
     on_plan: Callable[[Fraction, float], None] | None,
     on_bound: Callable[[Fraction], None] | None,
+    started: float | None = None,
 ) -> PlanJob:
     """``hanml plan MISSION --model route``: the plan, simplified, with its verdict."""
     from toolchain.pipeline.planning import PlanJob
@@ -122,7 +128,15 @@ def route_job(
     from toolchain.simplify import simplify
 
     mission = load_mission(path)
-    run = plan_route(mission, path, mode=mode, timeout=timeout, on_plan=on_plan, on_bound=on_bound)
+    run = plan_route(
+        mission,
+        path,
+        mode=mode,
+        timeout=timeout,
+        on_plan=on_plan,
+        on_bound=on_bound,
+        started=started,
+    )
     mpu = mission.units.time
     verdict = run.verdict
     info: dict[str, object] = {
@@ -149,17 +163,17 @@ def plan_route(
     timeout: float | None = None,
     on_plan: Callable[[Fraction, float], None] | None = None,
     on_bound: Callable[[Fraction], None] | None = None,
+    started: float | None = None,
 ) -> RouteRun:
     """The route model's plan for ``mission``. ``mode``: ``first`` stops at the heuristic's
     plan; ``optimal`` and ``anytime`` then run Aries (``aries-opt``, or the anytime planner)
-    unless the bounds already prove that plan optimal."""
+    unless the bounds already prove that plan optimal. The time limit counts from ``started``
+    (``time.monotonic()``; default: now)."""
     from toolchain.routes.choose import choose
     from toolchain.routes.plan import plan_of
-    from toolchain.routes.selection import group_label
-    from toolchain.solve import DEFAULT_TIMEOUT
     from toolchain.validate import check_plan
 
-    started = time.monotonic()
+    started = time.monotonic() if started is None else started
     mpu = mission.units.time
     choice = choose(mission)
     model = rendered_route(mission, source, choice)[2]
@@ -177,48 +191,65 @@ def plan_route(
         on_plan(first.makespan, first_seconds)
     result: SolveResult | None = None
     if mode != "first" and lower < first.makespan:
-        from toolchain.solve import solve
-
-        def improved(makespan: Fraction, elapsed: float) -> None:
-            if on_plan is not None and makespan < first.makespan:
-                on_plan(makespan, elapsed + first_seconds)
-
-        labels = [group_label(c.group) for c in choice.selection.groups]
-        result = solve(
-            with_deadline(model, labels, math.ceil(first.makespan)),
-            mode="optimal" if mode == "optimal" else "anytime",
-            timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
-            on_plan=improved,
-        )
-        if result.plan is not None and result.plan.makespan < best.makespan:
+        result = _search(model, choice, first.makespan, timeout, started, on_plan, first_seconds)
+        if result is not None and result.plan is not None and result.plan.makespan < best.makespan:
             # validated against the model without the deadline; an invalid plan is reported
             # (exit 8), never shown
             best = result.plan
             best_report = check_plan(model, best, minutes_per_unit=mpu)
-    verdict = decide(choice, best.makespan, result)
+    verdict = decide(choice, best.makespan, result, ran=mode != "first" and lower < first.makespan)
     return RouteRun(choice, model, best, best_report, verdict, result, first_seconds)
 
 
+def _search(
+    model: Model,
+    choice: Choice,
+    upper: Fraction,
+    timeout: float | None,
+    started: float,
+    on_plan: Callable[[Fraction, float], None] | None,
+    first_seconds: float,
+) -> SolveResult | None:
+    """Aries's anytime search on the route model, within the first plan's makespan rounded up
+    (a deadline that keeps that plan: Aries proves its own optimum, see ``with_deadline``).
+    A crash of Aries before any plan of its own leaves the first plan standing (None)."""
+    from toolchain.diagnostics import HanmlError
+    from toolchain.routes.selection import group_label
+    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_CRASH, solve
+
+    def improved(makespan: Fraction, elapsed: float) -> None:
+        if on_plan is not None and makespan < upper:
+            on_plan(makespan, max(elapsed, first_seconds))
+
+    labels = [group_label(c.group) for c in choice.selection.groups]
+    try:
+        return solve(
+            with_deadline(model, labels, math.ceil(upper)),
+            mode="anytime",
+            timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
+            on_plan=improved,
+            started=started,
+        )
+    except HanmlError as error:
+        if error.exit_code != EXIT_CRASH:
+            raise
+        return None
+
+
 def searched_everything(result: SolveResult) -> bool:
-    """Whether Aries's search ended on its own over the whole (non-recursive) hierarchy:
-    its answer, a plan proven optimal or no plan, is then a proof."""
+    """Whether Aries's search ended on its own with a plan proven optimal over the whole
+    (non-recursive) hierarchy. Nothing else is a proof: an unsolvable answer contradicts the
+    first plan, which the deadline keeps."""
     if result.timed_out or result.final_crash or result.crashes:
         return False
-    if result.engine_status == "SOLVED_OPTIMALLY":
-        return True
-    if not result.engine_status.startswith("UNSOLVABLE"):
-        return False
-    try:
-        log = result.log_path.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return False
-    return "Solving with depth ∞" in log  # every decomposition was encoded
+    return result.engine_status == "SOLVED_OPTIMALLY" and result.plan is not None
 
 
-def decide(choice: Choice, makespan: Fraction, result: SolveResult | None) -> Verdict:
-    """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts")."""
-    from toolchain.present import clock
-
+def decide(
+    choice: Choice, makespan: Fraction, result: SolveResult | None, ran: bool = True
+) -> Verdict:
+    """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts"); ``ran``: Aries was
+    started (``result`` None then: it crashed before a plan of its own)."""
     selection = choice.selection
     lower = selection.lower_bound()
     routes = sum(len(c.routes) for c in selection.groups)
@@ -243,9 +274,8 @@ def decide(choice: Choice, makespan: Fraction, result: SolveResult | None) -> Ve
             makespan,
             makespan,
             routes,
-            f"Aries searched all {routes} routes whose bound is below "
-            f"{clock(math.floor(choice.schedule.makespan))}; every other route's bound is "
-            "at least that",
+            f"Aries proved this plan optimal on the {routes} routes whose bound is below the "
+            "first plan's makespan; every other route's bound is at least that",
         )
     if proven:
         return Verdict(
@@ -253,9 +283,17 @@ def decide(choice: Choice, makespan: Fraction, result: SolveResult | None) -> Ve
             makespan,
             lower,
             routes,
-            f"Aries searched the {routes} routes with the best bounds; others were not",
+            f"Aries proved this plan optimal on the {routes} routes with the best bounds; "
+            "other routes were not searched",
         )
-    why = "the time limit ended the search" if result is not None else "Aries did not run"
+    if not ran:
+        why = "the first plan only (--mode first): Aries did not search"
+    elif result is None or result.final_crash or result.crashes:
+        why = "Aries crashed during the search"
+    elif result.timed_out:
+        why = "the time limit ended the search"
+    else:
+        why = f"Aries's search gave no proof ({result.engine_status or 'no answer'})"
     if result is not None and not choice.problem.moves_only:
         why = "robots that explore faster than they move may take other ways"
     return Verdict("best found", makespan, lower, routes, why)

@@ -60,6 +60,7 @@ def choose(mission: Mission, cap: int | None = None) -> Choice:
             "names none",
             exit_code=1,
         )
+    refuse_unsupported(mission)
     bounds = Bounds(problem)
     quick = [candidates(bounds, g, None, ROUTES_TRIED, tight=False) for g in problem.groups]
     for c in quick:
@@ -86,6 +87,29 @@ def choose(mission: Mission, cap: int | None = None) -> Choice:
     schedule = Schedule(tuple(used), schedule.jobs, schedule.walks)
     selection = Selection(problem, tuple(kept))
     return Choice(problem, bounds, selection, schedule, time.perf_counter() - started)
+
+
+def refuse_unsupported(mission: Mission) -> None:
+    """What the route model does not plan, refused (exit 1) rather than planned wrong: a
+    robot with a place to reach in the objective (the model moves robots only for the
+    humans' needs), and several unsecured obstacles at one place (securing any one of them
+    clears it, a choice the model does not make)."""
+    robots = [g.vehicle for g in mission.objective if mission.kind_of(g.vehicle).robot]
+    if robots:
+        raise HanmlError(
+            f"the route model plans the humans' journeys only; the objective also sends "
+            f"{', '.join(robots)} somewhere: use --model optimized",
+            exit_code=1,
+        )
+    seen: dict[str, str] = {}
+    for o in mission.unsecured_obstacles:
+        if o.at in seen:
+            raise HanmlError(
+                f"the route model takes one unsecured obstacle per place; {o.at} has "
+                f"{seen[o.at]} and {o.name}: use --model optimized",
+                exit_code=1,
+            )
+        seen[o.at] = o.name
 
 
 def _no_route(problem: RouteProblem, bounds: Bounds, group: Group, closed: bool) -> HanmlError:

@@ -208,11 +208,11 @@ class _Search:
         for route in self.routes:
             arrived = Fraction(0)
             for i, hop in enumerate(route.hops):
-                start = arrived if i == 0 else arrived + Fraction(1, TICKS)
+                begin = arrived if i == 0 else arrived + Fraction(1, TICKS)
                 for need in hop.needs:
-                    start = max(start, ends[need] + Fraction(1, TICKS))
-                walks.append(Walk(route.group.name, hop.f, hop.t, start, hop.walk))
-                arrived = start + hop.walk
+                    begin = max(begin, ends[need] + Fraction(1, TICKS))
+                walks.append(Walk(route.group.name, hop.f, hop.t, begin, hop.walk))
+                arrived = begin + hop.walk
         return Schedule(self.routes, tuple(jobs), tuple(walks))
 
 
