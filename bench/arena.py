@@ -123,8 +123,7 @@ def arena(
             Obstacle(f"trap{i + 1}", "Trap", name(*p)) for i, p in enumerate(trapped[:traps])
         )
         + tuple(
-            Obstacle(f"jammer{i + 1}", "Jammer", name(*p))
-            for i, p in enumerate(trapped[traps:])
+            Obstacle(f"jammer{i + 1}", "Jammer", name(*p)) for i, p in enumerate(trapped[traps:])
         ),
         objective=(Goal("H", name(*goal)),),
     )

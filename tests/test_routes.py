@@ -70,7 +70,9 @@ def tiny(
     text = f"""
 name = "tiny"
 units = {{ length = "100 m", time = "1 min" }}
-locations = [{{ name = "A" }}, {{ name = "B" }}, {{ name = "C" }}, {{ name = "D" }}, {{ name = "E" }}]
+locations = [
+    {{ name = "A" }}, {{ name = "B" }}, {{ name = "C" }}, {{ name = "D" }}, {{ name = "E" }}
+]
 edges = [{edges}]
 vehicles = [{vehicles}]
 obstacles = [{obstacles}]
@@ -97,7 +99,8 @@ MISSIONS = {
         LINE + ', { between = ["C", "D"], length = 1 }',
         BOTH_AT.format("A", "C"),
         'H = "D"',
-        obstacles='{ name = "t", type = "Trap", at = "B" }, { name = "j", type = "Jammer", at = "D" }',
+        obstacles='{ name = "t", type = "Trap", at = "B" }, '
+        '{ name = "j", type = "Jammer", at = "D" }',
     ),
     # two ways round, the short one through a trap
     "diamond": tiny(

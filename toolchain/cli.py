@@ -218,7 +218,7 @@ def dump(files: Files) -> None:
 def render(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
     model: Annotated[
-        str, typer.Option("--model", "-m", help="natural or optimized.")
+        str, typer.Option("--model", "-m", help="natural, optimized or route.")
     ] = "optimized",
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("out"),
     force: Annotated[
@@ -310,7 +310,7 @@ def check_plan_options(
 
 
 ModelOpt = Annotated[
-    str, typer.Option("--model", "-m", help="For a mission: natural or optimized.")
+    str, typer.Option("--model", "-m", help="For a mission: natural, optimized or route.")
 ]
 ModeOpt = Annotated[
     str,

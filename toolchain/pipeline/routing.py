@@ -52,7 +52,7 @@ class Verdict:
         if self.kind == "optimal":
             return "optimal"
         if self.kind == "optimal among routes":
-            return f"optimal among {self.routes} routes"
+            return f"optimal among {self.routes} route{'s' if self.routes != 1 else ''}"
         return f"best found, lower bound {clock(self.shown_bound * minutes_per_unit)}"
 
     @property
@@ -164,18 +164,20 @@ def plan_route(
     on_plan: Callable[[Fraction, float], None] | None = None,
     on_bound: Callable[[Fraction], None] | None = None,
     started: float | None = None,
+    cap: int | None = None,
 ) -> RouteRun:
     """The route model's plan for ``mission``. ``mode``: ``first`` stops at the heuristic's
     plan; ``optimal`` and ``anytime`` then run Aries (``aries-opt``, or the anytime planner)
     unless the bounds already prove that plan optimal. The time limit counts from ``started``
-    (``time.monotonic()``; default: now)."""
+    (``time.monotonic()``; default: now). ``cap``: routes per group in the model (default
+    :data:`toolchain.routes.choose.MODEL_ROUTES`)."""
     from toolchain.routes.choose import choose
     from toolchain.routes.plan import plan_of
     from toolchain.validate import check_plan
 
     started = time.monotonic() if started is None else started
     mpu = mission.units.time
-    choice = choose(mission)
+    choice = choose(mission, cap)
     model = rendered_route(mission, source, choice)[2]
     first = plan_of(choice.selection, choice.schedule)
     report = check_plan(model, first, minutes_per_unit=mpu)
@@ -274,7 +276,7 @@ def decide(
             makespan,
             makespan,
             routes,
-            f"Aries proved this plan optimal on the {routes} routes whose bound is below the "
+            f"Aries proved this plan optimal on the {_routes(routes)} whose bound is below the "
             "first plan's makespan; every other route's bound is at least that",
         )
     if proven:
@@ -283,7 +285,7 @@ def decide(
             makespan,
             lower,
             routes,
-            f"Aries proved this plan optimal on the {routes} routes with the best bounds; "
+            f"Aries proved this plan optimal on the {_routes(routes)} with the best bounds; "
             "other routes were not searched",
         )
     if not ran:
@@ -297,3 +299,7 @@ def decide(
     if result is not None and not choice.problem.moves_only:
         why = "robots that explore faster than they move may take other ways"
     return Verdict("best found", makespan, lower, routes, why)
+
+
+def _routes(count: int) -> str:
+    return f"{count} route" + ("" if count == 1 else "s")

@@ -106,10 +106,11 @@ def candidates(
         if path[-1] == group.goal:
             value = bounds.tight(hops) if tight else arrived
             if value < limit:
-                found.append((value, Route(group, hops, Fraction(value, TICKS))))
-                if len(found) >= cap:
+                if len(found) >= cap:  # one route too many: the set is not closed
                     closed = False
+                    heapq.heappush(heap, (value, 0, arrived, path, hops))
                     break
+                found.append((value, Route(group, hops, Fraction(value, TICKS))))
             continue
         expansions -= 1
         if expansions < 0:

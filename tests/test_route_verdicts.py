@@ -1,0 +1,133 @@
+"""The route model's verdicts, with the real Aries, on missions whose optimum is known: the
+reference steps (the paper's 28 / 37 / 45 min) and tiny missions that the brute force of
+tests/route_oracle.py solves. ``optimal`` only with a certificate; ``optimal among K
+routes`` when routes were left out; ``best found, lower bound L`` when no proof came."""
+
+from __future__ import annotations
+
+import json
+import stat
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tests.conftest import ROOT
+from tests.route_oracle import optimum
+from tests.test_routes import BOTH_AT, MISSIONS, tiny
+from toolchain import pipeline
+from toolchain.cli import app
+from toolchain.diagnostics import HanmlError
+from toolchain.pipeline.routing import plan_route
+from toolchain.routes.choose import choose
+
+STEPS = ROOT / "problems" / "cohoma"
+runner = CliRunner()
+
+# two routes A–B–D–C and A–E–C below the first plan's makespan: the UAV and the UGV start at E
+TWO_WAYS = tiny(
+    '{ between = ["B", "E"], length = 2 }, { between = ["B", "D"], length = 1 }, '
+    '{ between = ["C", "D"], length = 3 }, { between = ["A", "B"], length = 1 }, '
+    '{ between = ["C", "E"], length = 2 }, { between = ["A", "E"], length = 3 }',
+    BOTH_AT.format("E", "E"),
+    'H = "C"',
+    ground_done=True,
+    pace=1,
+)
+
+
+@pytest.mark.aries
+@pytest.mark.parametrize(("step", "minutes"), [("step1", 28), ("step2", 37), ("step3", 45)])
+def test_reference_steps_are_certified_optimal(step: str, minutes: int) -> None:
+    job = pipeline.plan([STEPS / f"{step}.toml"], model="route", mode="optimal", timeout=60)
+    assert job.operator.makespan == minutes
+    assert job.validation is not None and job.validation.valid
+    info = job.operator.info
+    assert info["verdict"] == "optimal" and info["optimality"] == "optimal"
+    assert info["certificate"]
+    assert info["lower_bound"] == minutes
+
+
+@pytest.mark.aries
+def test_aries_proves_what_the_bounds_do_not() -> None:
+    """The UAV must come back in "middle": the bounds leave the way back out, Aries proves."""
+    mission = MISSIONS["middle"]
+    run = plan_route(mission, "middle", mode="optimal", timeout=60)
+    assert choose(mission).lower_bound < run.plan.makespan == optimum(mission)
+    assert run.validation.valid
+    assert run.verdict.kind == "optimal" and run.verdict.words() == "optimal"
+    assert "Aries proved" in run.verdict.certificate
+
+
+@pytest.mark.aries
+def test_routes_left_out_make_it_optimal_among_the_routes_kept() -> None:
+    everything = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60)
+    assert everything.verdict.words() == "optimal"
+    assert everything.verdict.routes == 2
+    capped = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60, cap=1)
+    assert capped.verdict.kind == "optimal among routes"
+    assert capped.verdict.words() == "optimal among 1 route"
+    assert capped.plan.makespan == everything.plan.makespan == optimum(TWO_WAYS)
+    assert capped.verdict.lower_bound < capped.plan.makespan
+
+
+def test_the_first_plan_alone_is_best_found_with_its_lower_bound() -> None:
+    mission = MISSIONS["middle"]
+    run = plan_route(mission, "middle", mode="first")
+    lower = choose(mission).lower_bound
+    assert run.result is None and run.verdict.kind == "best found"
+    assert run.verdict.lower_bound == lower <= optimum(mission) <= run.plan.makespan
+    assert run.verdict.words() == "best found, lower bound 06:00"  # 6.2 min, rounded down
+    assert "--mode first" in run.verdict.certificate
+
+
+def test_a_crashing_aries_leaves_the_first_plan_best_found(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    fake = tmp_path / "aries"
+    fake.write_text("#!/bin/sh\necho \"thread 'main' panicked at src/solver.rs:1:1:\"\nexit 101\n")
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    monkeypatch.setenv("HANML_ARIES_EXECUTABLE", str(fake))
+    mission = MISSIONS["middle"]
+    run = plan_route(mission, "middle", mode="optimal", timeout=20)
+    assert run.verdict.kind == "best found" and run.validation.valid
+    assert run.plan.makespan == choose(mission).schedule.makespan
+    assert run.verdict.words().startswith("best found, lower bound ")
+    assert "crashed" in run.verdict.certificate
+
+
+def test_the_verdict_is_in_the_text_and_the_json(tmp_path: Path) -> None:
+    mission = tmp_path / "middle.toml"
+    from toolchain.mission import to_toml
+
+    mission.write_text(to_toml(MISSIONS["middle"]))
+    text = runner.invoke(app, ["plan", str(mission), "--model", "route", "--mode", "first"])
+    assert text.exit_code == 0, text.output
+    assert "(best found, lower bound 06:00)" in text.output
+    assert "why: the first plan only" in text.output
+    out = runner.invoke(app, ["plan", str(mission), "-m", "route", "--mode", "first", "--json"])
+    document = json.loads(out.stdout)
+    assert document["verdict"] == "best found"
+    assert document["optimality"] == "best found, lower bound 06:00"
+    assert document["lower_bound"] == 6 and document["validated"] is True
+    assert Fraction(document["makespan"]) >= 6
+
+
+def test_what_the_route_model_does_not_plan_is_refused() -> None:
+    robot_goal = tiny(
+        '{ between = ["A", "B"], length = 2 }', BOTH_AT.format("A", "A"), 'H = "B"\nuav1 = "B"'
+    )
+    with pytest.raises(HanmlError) as caught:
+        choose(robot_goal)
+    assert caught.value.exit_code == 1 and "uav1" in str(caught.value)
+    two_at_b = tiny(
+        '{ between = ["A", "B"], length = 2 }',
+        BOTH_AT.format("A", "A"),
+        'H = "B"',
+        obstacles='{ name = "t", type = "Trap", at = "B" }, '
+        '{ name = "u", type = "Trap", at = "B" }',
+    )
+    with pytest.raises(HanmlError) as caught:
+        choose(two_at_b)
+    assert caught.value.exit_code == 1 and "B has t and u" in str(caught.value)
