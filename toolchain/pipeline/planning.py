@@ -19,8 +19,8 @@ from toolchain.simplify import OperatorPlan
 from toolchain.validate import EXIT_INVALID_PLAN
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
-    from toolchain.reformulate import Optimization
     from toolchain.pipeline.routing import RouteRun
+    from toolchain.reformulate import Optimization
     from toolchain.render.cohoma import ModelName
     from toolchain.solve import SolveResult
     from toolchain.validate import Report, Violation
