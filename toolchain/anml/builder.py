@@ -12,15 +12,23 @@ from lark import Token, v_args
 from lark.tree import Meta
 
 from toolchain.anml.expressions import Shaping
+from toolchain.anml.fape import lower
 from toolchain.anml.pieces import (
+    DOT,
     EFFECT_OPS,
+    Contained,
+    Decomposition,
     EffectRaw,
+    FapeAction,
+    Field,
     Header,
+    Motivated,
     Name,
     Objects,
     Params,
     Piece,
     QuantEffects,
+    Transition,
     TypeStmt,
     Untimed,
     Untyped,
@@ -119,7 +127,31 @@ class Builder(Shaping):
             parent = None
         decl = m.TypeDecl(names[0].text, parent, names[0].span)
         links = tuple(itertools.pairwise(names))
-        return TypeStmt(decl, links)
+        fields = next((c for c in children if isinstance(c, tuple)), ())
+        return TypeStmt(decl, links, fields)
+
+    def fields(self, children: list[Field]) -> tuple[Field, ...]:
+        return tuple(children)
+
+    @v_args(meta=True)
+    def fluent_field(self, meta: Meta, children: list[Any]) -> Field:
+        return Field("fluent", self._state_var(meta, children))
+
+    @v_args(meta=True)
+    def constant_field(self, meta: Meta, children: list[Any]) -> Field:
+        return Field("constant", self._state_var(meta, children))
+
+    @v_args(meta=True)
+    def predicate_field(self, meta: Meta, children: list[Any]) -> Field:
+        return Field("fluent", self._state_var(meta, [m.BoolType(), *children]))
+
+    @v_args(meta=True)
+    def predicate_decl(self, meta: Meta, children: list[Any]) -> Header:
+        return Header("fluent", self._state_var(meta, [m.BoolType(), *children]))
+
+    @v_args(meta=True)
+    def function_decl(self, meta: Meta, children: list[Any]) -> Header:
+        return Header("fluent", self._state_var(meta, children))
 
     def _state_var(self, meta: Meta, children: list[Any]) -> m.StateVar:
         vtype, name = children[0], children[1]
@@ -154,9 +186,40 @@ class Builder(Shaping):
         return m.TaskDecl(name.text, params.params, name.span)
 
     @v_args(meta=True)
-    def action_decl(self, meta: Meta, children: list[Any]) -> m.Chronicle:
+    def action_decl(self, meta: Meta, children: list[Any]) -> m.Chronicle | FapeAction:
         name, params, body = children
-        return self._chronicle("action", name.text, params.params, None, body, name.span)
+        if not any(isinstance(p, Contained | Motivated | Decomposition) for p in body):
+            return self._chronicle("action", name.text, params.params, None, body, name.span)
+        # FAPE's hierarchy: toolchain/anml/fape.py makes the tasks and methods
+        common, contained = self._fape_part(body)
+        decompositions = []
+        for piece in body:
+            if isinstance(piece, Decomposition):
+                for inner in piece.pieces:
+                    if isinstance(inner, Motivated | Decomposition):
+                        what = "motivated" if isinstance(inner, Motivated) else ":decomposition"
+                        self._error(inner.span, f"'{what}' inside a ':decomposition'")
+                pieces, subtasks = self._fape_part(piece.pieces)
+                chronicle = self._chronicle("method", name.text, (), None, pieces, piece.span)
+                decompositions.append((chronicle, subtasks, piece.span))
+        chronicle = self._chronicle("action", name.text, params.params, None, common, name.span)
+        motivated = any(isinstance(p, Motivated) for p in body)
+        return FapeAction(chronicle, motivated, contained, tuple(decompositions))
+
+    @staticmethod
+    def _fape_part(pieces: Iterable[Any]) -> tuple[list[Piece], tuple[Contained, ...]]:
+        """The statements of a FAPE action (or decomposition) and its subtasks."""
+        plain: list[Piece] = []
+        contained: list[Contained] = []
+        for piece in pieces:
+            if isinstance(piece, Contained):
+                contained.append(piece)
+            elif isinstance(piece, m.Subtask):
+                task = m.Ref(piece.task, piece.args, piece.span)
+                contained.append(Contained(piece.label, task, None, False, piece.span))
+            elif not isinstance(piece, Motivated | Decomposition):
+                plain.append(piece)
+        return plain, tuple(contained)
 
     @v_args(meta=True)
     def method_decl(self, meta: Meta, children: list[Any]) -> m.Chronicle:
@@ -188,6 +251,13 @@ class Builder(Shaping):
     # -- statements ----------------------------------------------------------
 
     def _timed(self, interval: m.Interval, item: object, span: m.Span | None) -> list[Piece]:
+        if isinstance(item, Transition):  # FAPE's `[s, e] f == a :-> b`
+            first = m.Interval(interval.start, interval.start, span=interval.span)
+            before = m.Op("==", (item.target, item.before), item.span)
+            return [
+                m.Condition(first, before, item.span),
+                m.Effect(interval, item.target, ":=", item.after, (), (), item.span),
+            ]
         if isinstance(item, EffectRaw):
             return [self._effect(interval, item, span)]
         if isinstance(item, QuantEffects):
@@ -291,6 +361,49 @@ class Builder(Shaping):
         expr = m.Op("and", (m.Op(">=", (duration, lower)), m.Op("<=", (duration, upper))), span)
         return [m.Constraint(expr, span)]
 
+    # -- FAPE's dialect ------------------------------------------------------
+
+    @v_args(meta=True)
+    def motivated(self, meta: Meta, children: list[Any]) -> list[Piece]:
+        return [Motivated(self._span(meta))]
+
+    @v_args(meta=True)
+    def decomposition(self, meta: Meta, children: list[Any]) -> list[Piece]:
+        return [Decomposition(tuple(children[0]), self._span(meta))]
+
+    @v_args(meta=True)
+    def contains(self, meta: Meta, children: list[Any]) -> list[Piece]:
+        interval, *contained = children
+        return [replace(c, interval=interval) for c in contained]
+
+    @v_args(meta=True)
+    def labelled(self, meta: Meta, children: list[Any]) -> Contained:
+        label, ref = children
+        return Contained(label.text, ref, None, False, self._span(meta))
+
+    @v_args(meta=True)
+    def unlabelled(self, meta: Meta, children: list[Any]) -> Contained:
+        return Contained(None, children[0], None, False, self._span(meta))
+
+    @v_args(meta=True)
+    def single_eq(self, meta: Meta, children: list[Any]) -> list[Piece]:
+        left, _, right = children
+        return [m.Constraint(self._op(meta, "==", (left, right)), self._span(meta))]
+
+    @v_args(meta=True)
+    def transition(self, meta: Meta, children: list[Any]) -> Transition | m.Expr:
+        target, _, before, after = children
+        span = self._span(meta)
+        if not isinstance(target, m.Ref):
+            self._error(span, "a transition ':->' changes a state variable, not an expression")
+            return m.Lit(False, span)
+        return Transition(target, self._expr(before, span), self._expr(after, span), span)
+
+    @v_args(meta=True)
+    def dot(self, meta: Meta, children: list[Any]) -> m.Ref:
+        target, name = children
+        return m.Ref(DOT + name.text, (self._expr(target, self._span(meta)),), self._span(meta))
+
     @v_args(meta=True)
     def untimed(self, meta: Meta, children: list[Any]) -> list[Piece]:
         return [Untimed(children[0], self._span(meta))]
@@ -306,4 +419,4 @@ class Builder(Shaping):
     # -- the file ------------------------------------------------------------
 
     def start(self, items: list[Any]) -> m.Model:
-        return assemble(items, self._error)
+        return lower(*assemble(items, self._error), self._error)

@@ -18,6 +18,7 @@ from lark.exceptions import VisitError
 from lark.tree import Tree
 
 from toolchain.anml.builder import Builder
+from toolchain.anml.fape import lower, with_domain
 from toolchain.anml.pieces import Objects, assemble
 from toolchain.anml.spellings import read_pragmas
 from toolchain.chronicles.model import Chronicle, Model, TaskDecl
@@ -191,7 +192,7 @@ def parse_files(paths: Sequence[str | Path]) -> Model:
     """Read several files together, in order (a domain, then a problem)."""
     sources: list[tuple[str, str]] = []
     unreadable: list[Diagnostic] = []
-    for path in paths:
+    for path in with_domain([Path(p) for p in paths]):
         try:
             sources.append((str(path), read_source(path)))
         except HanmlError as error:
@@ -209,7 +210,8 @@ def _build(
 ) -> Model:
     builder = Builder(filename)
     builder.diagnostics.extend(found)
-    model = assemble((item for items in item_lists for item in items), builder._error)
+    parts = assemble((item for items in item_lists for item in items), builder._error)
+    model = lower(*parts, builder._error)
     if builder.diagnostics:
         raise HanmlError(builder.diagnostics)
     return replace(model, spellings=spellings) if spellings else model

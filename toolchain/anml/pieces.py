@@ -60,9 +60,70 @@ class Untimed:
 
 
 @dataclass(frozen=True)
+class Field:
+    """FAPE's ``type T with { variable U f; }``: a state variable of each ``T`` (``x.f``);
+    ``var`` has the field's own parameters only (the object comes first once named)."""
+
+    kind: str  # "fluent" | "constant"
+    var: m.StateVar
+
+
+@dataclass(frozen=True)
 class TypeStmt:
     decl: m.TypeDecl
     links: tuple[tuple[Name, Name], ...]  # chained `A < B < C`: (B, C)
+    fields: tuple[Field, ...] = ()
+
+
+# ------------------------------------------------------------- FAPE's dialect
+
+
+@dataclass(frozen=True)
+class Transition:
+    """FAPE's ``f == a :-> b``: ``f`` is ``a`` where the interval starts, ``b`` at its end."""
+
+    target: m.Ref
+    before: m.Expr
+    after: m.Expr
+    span: m.Span | None = None
+
+
+@dataclass(frozen=True)
+class Contained:
+    """A FAPE subtask: ``[I] contains s : t(x);`` (inside ``I``), ``[I] t(x);`` (exactly
+    over ``I``: ``exact``), or ``t(x);`` without a time (``interval`` None)."""
+
+    label: str | None
+    task: m.Ref
+    interval: m.Interval | None
+    exact: bool
+    span: m.Span | None = None
+
+
+@dataclass(frozen=True)
+class Motivated:
+    """FAPE's ``motivated;``: the action only comes from a decomposition."""
+
+    span: m.Span | None = None
+
+
+@dataclass(frozen=True)
+class Decomposition:
+    """FAPE's ``:decomposition { ... };``: one way to carry out an abstract action."""
+
+    pieces: tuple[Any, ...]
+    span: m.Span | None = None
+
+
+@dataclass(frozen=True)
+class FapeAction:
+    """An action with FAPE's hierarchy in it: ``chronicle`` holds the body outside the
+    decompositions, ``contained`` its subtasks; :mod:`.fape` makes tasks and methods."""
+
+    chronicle: m.Chronicle
+    motivated: bool
+    contained: tuple[Contained, ...]
+    decompositions: tuple[tuple[m.Chronicle, tuple[Contained, ...], m.Span | None], ...]
 
 
 @dataclass(frozen=True)
@@ -77,7 +138,18 @@ class Objects:
     in_domain: bool = False  # declared in a file that declares actions, tasks or methods
 
 
-Piece = m.Condition | m.Effect | m.Constraint | m.Subtask | m.TimepointDecl | m.Param | Untimed
+Piece = (
+    m.Condition
+    | m.Effect
+    | m.Constraint
+    | m.Subtask
+    | m.TimepointDecl
+    | m.Param
+    | Untimed
+    | Contained
+    | Motivated
+    | Decomposition
+)
 
 EFFECT_OPS: dict[str, m.EffectOp] = {
     ":=": ":=",
@@ -88,8 +160,12 @@ EFFECT_OPS: dict[str, m.EffectOp] = {
 }
 
 
+DOT = "."
+"""FAPE's ``x.f`` is read as ``Ref(".f", (x,))`` until :mod:`.fape` names its state variable."""
+
+
 def is_effect_like(item: object) -> bool:
-    return isinstance(item, EffectRaw | QuantEffects)
+    return isinstance(item, EffectRaw | QuantEffects | Transition)
 
 
 # ------------------------------------------------------------------ sorting
@@ -122,7 +198,7 @@ def sort_pieces(pieces: Iterable[Piece], error: Report, *, top_level: bool) -> d
                 values.append(m.Assignment(raw.target, raw.value, piece.span))
             else:
                 _untimed_effect(piece.span, error)
-        elif isinstance(piece.item, QuantEffects):
+        elif isinstance(piece.item, QuantEffects | Transition):
             _untimed_effect(piece.span, error)
         else:
             out["constraints"].append(m.Constraint(piece.item, piece.span))
@@ -140,8 +216,25 @@ def _untimed_effect(span: m.Span | None, error: Report) -> None:
     )
 
 
-def assemble(items: Iterable[Any], error: Report) -> m.Model:
-    """Group a sequence of parsed items (from one or several files) into a model."""
+@dataclass(frozen=True)
+class FapeParts:
+    """What FAPE's dialect adds to a model, for :mod:`.fape` to lower."""
+
+    actions: tuple[FapeAction, ...] = ()
+    contained: tuple[Contained, ...] = ()  # the problem's subtasks
+    fields: tuple[tuple[str, Field], ...] = ()  # (type, field)
+
+    @property
+    def hierarchical(self) -> bool:
+        return bool(self.actions or self.contained)
+
+
+def assemble(items: Iterable[Any], error: Report) -> tuple[m.Model, FapeParts]:
+    """Group a sequence of parsed items (from one or several files) into a model, and
+    what FAPE's dialect adds to it."""
+    fape_actions: list[FapeAction] = []
+    contained: list[Contained] = []
+    type_fields: list[tuple[str, Field]] = []
     types: dict[str, m.TypeDecl] = {}
     links: list[tuple[Name, Name]] = []
     constants: list[m.StateVar] = []
@@ -165,6 +258,7 @@ def assemble(items: Iterable[Any], error: Report) -> m.Model:
             else:
                 types[decl.name] = decl
             links.extend(item.links)
+            type_fields.extend((decl.name, f) for f in item.fields)
         elif isinstance(item, Header):
             (fluents if item.kind == "fluent" else constants).append(item.var)
         elif isinstance(item, Objects):
@@ -173,8 +267,16 @@ def assemble(items: Iterable[Any], error: Report) -> m.Model:
             tasks.append(item)
         elif isinstance(item, m.Chronicle):
             (actions if item.kind == "action" else methods).append(item)
+        elif isinstance(item, FapeAction):
+            fape_actions.append(item)
         else:
-            pieces.extend(item)
+            for piece in item:
+                if isinstance(piece, Contained):
+                    contained.append(piece)
+                elif isinstance(piece, Motivated | Decomposition):
+                    error(piece.span, "'motivated' and ':decomposition' belong in an action")
+                else:
+                    pieces.append(piece)
     for child, parent in links:
         linked = types.get(child.text)
         parent_name = None if parent.text == "object" else parent.text
@@ -204,4 +306,5 @@ def assemble(items: Iterable[Any], error: Report) -> m.Model:
         tuple(methods),
         tuple(domain_objects),
     )
-    return m.Model(domain, m.Problem(tuple(objects), values, init))
+    parts = FapeParts(tuple(fape_actions), tuple(contained), tuple(type_fields))
+    return m.Model(domain, m.Problem(tuple(objects), values, init)), parts
