@@ -273,6 +273,7 @@ class _Hierarchy:
         )
         self.globals = self.names.taken | {"start", "end", "duration"}
         self.bodies: list[m.Chronicle] = []
+        self.locals: dict[str, tuple[m.Param, ...]] = {}
 
     def run(self) -> m.Model:
         d, p = self.model.domain, self.model.problem
@@ -287,10 +288,18 @@ class _Hierarchy:
         tasks: list[m.TaskDecl] = []
         methods: list[m.Chronicle] = []
         free: list[m.Chronicle] = []
-        for action in self.actions:
-            chron, extra = self._subtasks(action.chronicle)
+        split = [(a, *self._subtasks(a.chronicle)) for a in self.actions]
+        for action, chron, extra in split:
+            if not action.decompositions and not action.contained and not extra:
+                self.locals[chron.name] = chron.variables
+        for action, chron, extra in split:
             contained = (*action.contained, *extra)
             if not action.decompositions and not contained:
+                # its local constants are trailing parameters: a subtask gives them fresh ones
+                chron = replace(chron, params=(*chron.params, *chron.variables), variables=())
+                if not any(_own_time(k) for k in chron.constraints):
+                    chron = replace(chron, constraints=(*chron.constraints, _SOME_DURATION))
+                chron = replace(chron, conditions=_instants(chron))
                 actions.append(chron)
             else:
                 tasks.append(m.TaskDecl(chron.name, chron.params, chron.span))
@@ -330,14 +339,22 @@ class _Hierarchy:
 
     def _place(
         self, contained: Iterable[Contained], local: set[str], *, top: bool = False
-    ) -> tuple[list[m.Subtask], list[m.Constraint]]:
-        """Labelled subtasks and the constraints that place them in time."""
+    ) -> tuple[list[m.Subtask], list[m.Constraint], list[m.Param]]:
+        """Labelled subtasks, the constraints that place them in time, and the variables
+        given to the local constants of the actions they name."""
         subtasks: list[m.Subtask] = []
         constraints: list[m.Constraint] = []
+        variables: list[m.Param] = []
         labels = _Names(set(local) | {c.label for c in contained if c.label})
         for c in contained:
             label = c.label or labels.fresh(c.task.name)
-            subtasks.append(m.Subtask(label, c.task.name, c.task.args, c.span))
+            extra = [
+                m.Param(labels.fresh(f"{label}_{v.name}"), v.type, v.span)
+                for v in self.locals.get(c.task.name, ())
+            ]
+            variables.extend(extra)
+            args = (*c.task.args, *(m.Ref(v.name) for v in extra))
+            subtasks.append(m.Subtask(label, c.task.name, args, c.span))
             if c.interval is None:
                 continue
             first = m.Ref("start", (m.Ref(label),))
@@ -355,7 +372,7 @@ class _Hierarchy:
                 m.Constraint(m.Op(op, (x, y), c.span), c.span)  # type: ignore[arg-type]
                 for x, op, y in pairs
             )
-        return subtasks, constraints
+        return subtasks, constraints, variables
 
     def _methods(self, action: FapeAction, contained: Sequence[Contained]) -> list[m.Chronicle]:
         common = action.chronicle
@@ -366,14 +383,13 @@ class _Hierarchy:
             everything = (*contained, *way_contained, *extra)
             variables = (*common.variables, *way.variables)
             local = {p.name for p in (*common.params, *variables)}
-            subtasks, placing = self._place(everything, local)
+            subtasks, placing, given = self._place(everything, local)
             labels = {s.label for s in subtasks if s.label}
-            method = m.Chronicle(
+            method = m.Chronicle(  # its local constants are parameters (HDDL can say it)
                 kind="method",
                 name=self.names.fresh(f"{common.name}_{number}"),
-                params=common.params,
+                params=(*common.params, *variables, *given),
                 task=m.Ref(common.name, tuple(m.Ref(p.name) for p in common.params)),
-                variables=variables,
                 timepoints=(*common.timepoints, *way.timepoints),
                 constraints=(*common.constraints, *way.constraints, *placing),
                 conditions=(*common.conditions, *way.conditions),
@@ -403,7 +419,9 @@ class _Hierarchy:
                         new.append(m.TimepointDecl(name, interval.span))
         method = replace(method, timepoints=(*method.timepoints, *new))
         inside = all(c.interval is None or _inside(c.interval, local) for c in contained)
-        if method.effects:
+        if method.effects or (
+            not method.subtasks and any(_own_time(k) for k in method.constraints)
+        ):
             return self._body(method, local, inside)
         if inside:
             return method
@@ -418,7 +436,7 @@ class _Hierarchy:
         interval and its duration go to an action ``M_body`` that is the FAPE action's
         interval (a method has no effects)."""
         own = [k for k in method.conditions if _own(k.interval)]
-        timed = [k for k in method.constraints if "duration" in _bare_names(k.expr)]
+        timed = [k for k in method.constraints if _own_time(k)]
         for effect in method.effects:
             if not _own(effect.interval):
                 self.error(
@@ -426,12 +444,7 @@ class _Hierarchy:
                     "an effect of an abstract action must be timed by its own start and end",
                     "FAPE's abstract actions become hanml methods, whose effects go to an action",
                 )
-        if not timed:
-            duration = m.Ref("duration")
-            bounds = (m.Op(">=", (duration, m.Lit(0))), m.Op("<=", (duration, m.Lit(MAX_DURATION))))
-            timed_new = [m.Constraint(m.Op("and", bounds))]
-        else:
-            timed_new = timed
+        timed_new = timed or [_SOME_DURATION]
         params = (*method.params, *method.variables)
         body = m.Chronicle(
             kind="action",
@@ -475,9 +488,10 @@ class _Hierarchy:
         variables = tuple(m.Param(c.name, c.type, c.span) for c in unbound)
         chron, extra = self._subtasks(replace(init, variables=variables))
         local = {v.name for v in variables}
-        subtasks, placing = self._place((*self.parts.contained, *extra), local, top=True)
+        subtasks, placing, given = self._place((*self.parts.contained, *extra), local, top=True)
         chron = replace(
             chron,
+            variables=(*chron.variables, *given),
             subtasks=(*chron.subtasks, *subtasks),
             constraints=(*chron.constraints, *placing),
         )
@@ -533,8 +547,52 @@ class _Hierarchy:
 
 
 MAX_DURATION = 10**6
-"""The longest an abstract action's body may last when FAPE gives it no duration (as the
-converter's AUX_MAX_DURATION: longer loses the plan, never admits a wrong one)."""
+"""The longest an action may last when FAPE gives it no duration (as the converter's
+AUX_MAX_DURATION: longer loses the plan, never admits a wrong one)."""
+
+
+_DURATION = m.Ref("duration")
+_SOME_DURATION = m.Constraint(
+    m.Op("and", (m.Op(">=", (_DURATION, m.Lit(1))), m.Op("<=", (_DURATION, m.Lit(MAX_DURATION)))))
+)
+"""FAPE's action without a duration: it lasts at least one time unit (``start < end``)."""
+
+
+def _own_time(constraint: m.Constraint) -> bool:
+    """Does the constraint bound the chronicle's own duration (``end = start + 1``)?"""
+    names = set(_bare_names(constraint.expr))
+    timed = any(r.name in ("start", "end") and r.args for r in _refs(constraint.expr))
+    return "duration" in names or (bool(names) and names <= {"start", "end"} and not timed)
+
+
+def _instants(chron: m.Chronicle) -> tuple[m.Condition, ...]:
+    """FAPE reads an effect at ``t`` as holding at ``t`` and a transition from ``t`` as
+    leaving the value defined at ``t``; in UP's reading an action's conditions at ``t``
+    come before its effects at ``t``. So a condition ``[a, b] f == v`` is ``(a, b]`` when
+    the action itself makes ``f`` be ``v`` at ``a``, and ``[a, b)`` plus ``[b]`` when
+    its own transition of ``f`` starts at ``b`` (the same meaning, both ways)."""
+    out: list[m.Condition] = []
+    for cond in chron.conditions:
+        i, expr = cond.interval, cond.expr
+        target, value = (
+            (expr.args[0], expr.args[1])
+            if isinstance(expr, m.Op) and expr.op == "=="
+            else (expr, m.Lit(True))
+        )
+        if i.is_point or not isinstance(target, m.Ref):
+            out.append(cond)
+            continue
+        effects = [e for e in chron.effects if e.target == target and not e.when and not e.forall]
+        if not i.left_open and any(e.interval.end == i.start and e.value == value for e in effects):
+            i = replace(i, left_open=True)
+        if not i.right_open and any(
+            not e.interval.is_point and e.interval.start == i.end for e in effects
+        ):
+            out.append(replace(cond, interval=replace(i, right_open=True)))
+            out.append(replace(cond, interval=m.Interval(i.end, i.end, span=i.span)))
+            continue
+        out.append(replace(cond, interval=i))
+    return tuple(out)
 
 
 def _rename(method: m.Chronicle, begin: m.Expr, finish: m.Expr) -> m.Chronicle:

@@ -96,6 +96,12 @@ def _syntax_error(error: Unexpected, text: str, filename: str) -> Diagnostic:
     token = error.found
     found = str(token)
     span = point(filename, error.line, error.column, len(found))
+    if token.type == "SINGLE_EQ":  # FAPE's `a = b` is read only as a whole statement
+        return Diagnostic(
+            point(filename, error.line, error.column),
+            "unexpected '='",
+            "write '==' to compare, or ':=' to assign a value",
+        )
     still_open = _still_open(clean, error.offset)
     if still_open is not None:
         brace, declaration = still_open
