@@ -197,7 +197,7 @@ class _Fields:
         if owner is None:
             self.error(ref.span, f"cannot tell the type of the object before '.{field}'")
             return ref
-        seen = owner
+        seen: str | None = owner
         while seen is not None:
             var = self.fields.get((seen, field))
             if var is not None:
@@ -277,7 +277,8 @@ class _Hierarchy:
 
     def run(self) -> m.Model:
         d, p = self.model.domain, self.model.problem
-        for decl in (*d.tasks, *d.methods):
+        hanml: list[m.TaskDecl | m.Chronicle] = [*d.tasks, *d.methods]
+        for decl in hanml:
             self.error(
                 decl.span,
                 "FAPE's hierarchy (motivated, :decomposition, contains) cannot be mixed with "
@@ -360,6 +361,7 @@ class _Hierarchy:
             first = m.Ref("start", (m.Ref(label),))
             last = m.Ref("end", (m.Ref(label),))
             a, b = c.interval.start, c.interval.end
+            pairs: list[tuple[m.Expr, str, m.Expr]]
             if c.exact:
                 pairs = [(first, "==", a), (last, "==", b)]
             else:
@@ -488,10 +490,10 @@ class _Hierarchy:
         variables = tuple(m.Param(c.name, c.type, c.span) for c in unbound)
         chron, extra = self._subtasks(replace(init, variables=variables))
         local = {v.name for v in variables}
-        subtasks, placing, given = self._place((*self.parts.contained, *extra), local, top=True)
+        subtasks, placing, fresh = self._place((*self.parts.contained, *extra), local, top=True)
         chron = replace(
             chron,
-            variables=(*chron.variables, *given),
+            variables=(*chron.variables, *fresh),
             subtasks=(*chron.subtasks, *subtasks),
             constraints=(*chron.constraints, *placing),
         )
