@@ -81,8 +81,12 @@ def test_decompositions_are_methods_of_a_task_and_free_actions_an_insert_task() 
     second = deliver[1]
     assert [p.name for p in second.params] == ["r", "to", "k"]  # the local constant
     assert [(s.label, s.task) for s in second.subtasks] == [("m", "lift"), ("lift", "lift")]
-    # contains: inside the interval; 'end = start + 3' is the body action's duration
-    assert m.Constraint(m.Op("<=", (m.START, m.Ref("start", (m.Ref("m"),))))) in second.constraints
+    # contains: inside the interval; bounds that are the method's own start or end are implied
+    assert (
+        m.Constraint(m.Op("<=", (m.Ref("end", (m.Ref("m"),)), m.Ref("start", (m.Ref("lift"),)))))
+        in second.constraints
+    )
+    assert not any(m.START in k.expr.args for k in second.constraints if isinstance(k.expr, m.Op))
     # only 'move' is not motivated: the only action inserted freely
     free = [x for x in d.methods if x.task == m.Ref("insert_one")]
     assert [x.name for x in free] == ["insert_move"]

@@ -339,7 +339,7 @@ class _Hierarchy:
         return replace(chron, conditions=tuple(conditions), constraints=tuple(constraints)), found
 
     def _place(
-        self, contained: Iterable[Contained], local: set[str], *, top: bool = False
+        self, contained: Iterable[Contained], local: set[str]
     ) -> tuple[list[m.Subtask], list[m.Constraint], list[m.Param]]:
         """Labelled subtasks, the constraints that place them in time, and the variables
         given to the local constants of the actions they name."""
@@ -365,11 +365,9 @@ class _Hierarchy:
             if c.exact:
                 pairs = [(first, "==", a), (last, "==", b)]
             else:
+                # implied: a method spans its subtasks, the plan lies in the initial chronicle
                 pairs = [(a, "<=", first), (last, "<=", b)]
-                if top:  # inside the plan: nothing starts before its start, ends after its end
-                    pairs = [
-                        (x, op, y) for x, op, y in pairs if not (_is(x, "start") or _is(y, "end"))
-                    ]
+                pairs = [(x, op, y) for x, op, y in pairs if not (_is(x, "start") or _is(y, "end"))]
             constraints.extend(
                 m.Constraint(m.Op(op, (x, y), c.span), c.span)  # type: ignore[arg-type]
                 for x, op, y in pairs
@@ -490,7 +488,7 @@ class _Hierarchy:
         variables = tuple(m.Param(c.name, c.type, c.span) for c in unbound)
         chron, extra = self._subtasks(replace(init, variables=variables))
         local = {v.name for v in variables}
-        subtasks, placing, fresh = self._place((*self.parts.contained, *extra), local, top=True)
+        subtasks, placing, fresh = self._place((*self.parts.contained, *extra), local)
         chron = replace(
             chron,
             variables=(*chron.variables, *fresh),
