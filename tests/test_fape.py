@@ -16,6 +16,7 @@ from toolchain.anml.writer import write, write_domain, write_problem
 from toolchain.chronicles import model as m
 from toolchain.chronicles.check import check
 from toolchain.diagnostics import HanmlError
+from toolchain.pipeline.conversion import converted
 from toolchain.pipeline.sources import dump
 
 DOMAIN = """\
@@ -147,6 +148,7 @@ def test_every_fape_file_checks_dumps_and_writes_back() -> None:
         try:
             model = pipeline.load([path])
             assert dump(model)
+            assert "domain.anml" in converted(model, "anml", [path], "anml")
             back = [
                 ("d.anml", write_domain(model.domain)),
                 ("p.anml", write_problem(model.problem)),
