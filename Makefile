@@ -42,5 +42,6 @@ domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the
 golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
 	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)
 
-bench: $(STAMP) ## the paper's Table 1 measured here (natural vs optimized, 3 runs each; ~15 min)
+bench: $(STAMP) ## Table 1 measured here (3 runs per model and step), then the arena scale table
 	$(PY) -m bench.bench $(BENCH_ARGS)
+	$(PY) -m bench.scale $(SCALE_ARGS)

@@ -56,9 +56,13 @@ def _mission(step: str) -> Path:
 
 
 def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | None = None) -> Run:
-    """One anytime solve at the mission's depth bound, with the overhead split."""
+    """One anytime solve at the mission's depth bound, with the overhead split (the route
+    model: its own planning, :func:`route_once`)."""
     from toolchain.convert import convert
     from toolchain.solve import solve
+
+    if model == "route":
+        return route_once(step, limit)
 
     marks: dict[str, float] = {}
     clock = time.perf_counter()
@@ -93,6 +97,22 @@ def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | Non
     makespan = float(result.makespan) if result.makespan is not None else None
     status = result.status + (" (limit)" if result.timed_out else "")
     return Run(status, makespan, first, best, result.elapsed, marks)
+
+
+def route_once(step: str, limit: float) -> Run:
+    """The route model's planning (bounds, first plan, Aries unless the bounds prove it)."""
+    from toolchain.pipeline.routing import plan_route
+
+    started = time.monotonic()
+    mission = pipeline.load_mission(_mission(step))
+    run = plan_route(mission, _mission(step), mode="optimal", timeout=limit, started=started)
+    end = time.monotonic() - started
+    best = run.first_seconds
+    result = run.result
+    if result is not None and result.plan is not None and result.plan is run.plan:
+        best = next(t for m, t in result.improvements if m == result.makespan)
+    status = "optimal" if run.verdict.kind == "optimal" else run.verdict.words()
+    return Run(status, float(run.plan.makespan), run.first_seconds, best, end)
 
 
 def median(values: list[float | None]) -> float | None:

@@ -19,8 +19,10 @@ from tests.test_routes import BOTH_AT, MISSIONS, tiny
 from toolchain import pipeline
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError
-from toolchain.pipeline.routing import plan_route
+from toolchain.pipeline.routing import plan_route, rendered_route
 from toolchain.routes.choose import choose
+from toolchain.routes.plan import plan_of
+from toolchain.validate import check_plan
 
 STEPS = ROOT / "problems" / "cohoma"
 runner = CliRunner()
@@ -131,3 +133,43 @@ def test_what_the_route_model_does_not_plan_is_refused() -> None:
     with pytest.raises(HanmlError) as caught:
         choose(two_at_b)
     assert caught.value.exit_code == 1 and "B has t and u" in str(caught.value)
+
+
+# two identical UAVs at D, on the line A–B–E–D–C (the symmetry breaking restricts the first
+# air need to uav1); the bounds do not reach the optimum, Aries proves it
+TWINS = tiny(
+    '{ between = ["D", "E"], length = 3 }, { between = ["C", "D"], length = 3 }, '
+    '{ between = ["B", "E"], length = 1 }, { between = ["A", "B"], length = 1 }',
+    '{ name = "H", kind = "Humans", at = "A" }, { name = "uav1", kind = "UAV", at = "D" }, '
+    '{ name = "uav2", kind = "UAV", at = "D" }, { name = "ugv1", kind = "UGV", at = "B" }',
+    'H = "C"',
+    ground_done=True,
+    pace=1,
+)
+
+
+def test_symmetry_breaking_keeps_the_first_plan_valid_and_restricts_the_twins() -> None:
+    from toolchain.render.route import route_problem_context
+
+    with_it, without = choose(TWINS), choose(TWINS, symmetry=False)
+    facts = {str(f) for f in route_problem_context(with_it.selection)["explore"]}
+    every = {str(f) for f in route_problem_context(without.selection, False)["explore"]}
+    assert facts < every  # uav2 may not meet the first air need
+    assert any("uav2" in f for f in facts)
+    first = sorted(n for n in every - facts)
+    assert all("uav2" in f for f in first), first
+    for choice in (with_it, without):
+        _, _, model = rendered_route(TWINS, "twins", choice)
+        report = check_plan(model, plan_of(choice.selection, choice.schedule))
+        assert report.valid, [v.message for v in report.violations]
+
+
+@pytest.mark.aries
+def test_symmetry_breaking_keeps_the_optimum() -> None:
+    best = optimum(TWINS)
+    assert choose(TWINS).lower_bound < best
+    for symmetry in (True, False):
+        run = plan_route(TWINS, "twins", mode="optimal", timeout=60, symmetry=symmetry)
+        assert run.plan.makespan == best and run.validation.valid
+        assert run.verdict.kind == "optimal", (symmetry, run.verdict)
+        assert "Aries proved" in run.verdict.certificate

@@ -165,19 +165,21 @@ def plan_route(
     on_bound: Callable[[Fraction], None] | None = None,
     started: float | None = None,
     cap: int | None = None,
+    symmetry: bool = True,
 ) -> RouteRun:
     """The route model's plan for ``mission``. ``mode``: ``first`` stops at the heuristic's
     plan; ``optimal`` and ``anytime`` then run Aries (``aries-opt``, or the anytime planner)
     unless the bounds already prove that plan optimal. The time limit counts from ``started``
     (``time.monotonic()``; default: now). ``cap``: routes per group in the model (default
-    :data:`toolchain.routes.choose.MODEL_ROUTES`)."""
+    :data:`toolchain.routes.choose.MODEL_ROUTES`); ``symmetry``: identical robots restricted
+    by rank (:mod:`toolchain.routes.symmetry`)."""
     from toolchain.routes.choose import choose
     from toolchain.routes.plan import plan_of
     from toolchain.validate import check_plan
 
     started = time.monotonic() if started is None else started
     mpu = mission.units.time
-    choice = choose(mission, cap)
+    choice = choose(mission, cap, symmetry)
     model = rendered_route(mission, source, choice)[2]
     first = plan_of(choice.selection, choice.schedule)
     report = check_plan(model, first, minutes_per_unit=mpu)

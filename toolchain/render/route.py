@@ -11,14 +11,18 @@ from toolchain.render.cohoma import Fact, domain_context
 from toolchain.routes.choose import Choice
 from toolchain.routes.problem import Explore, Secure
 from toolchain.routes.selection import Selection, group_label, layout, need_task
+from toolchain.routes.symmetry import Symmetry, need_order
 
 
 def route_domain_context(mission: Mission, selection: Selection) -> dict[str, Any]:
     return {**domain_context(mission), "shared": selection.shared}
 
 
-def route_problem_context(selection: Selection) -> dict[str, Any]:
+def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[str, Any]:
+    """``symmetry``: identical robots restricted to the needs their rank allows
+    (:mod:`toolchain.routes.symmetry`; the heuristic's plans are renamed to match)."""
     problem = selection.problem
+    allowed = Symmetry(problem, need_order(selection), symmetry).allowed
     mission = problem.mission
     objects: dict[str, list[str]] = defaultdict(list)
     for v in mission.vehicles:
@@ -44,11 +48,11 @@ def route_problem_context(selection: Selection) -> dict[str, Any]:
     sites: dict[str, set[str]] = {r.name: set() for r in problem.robots}
     for mode, pairs in explorations.items():
         for ends in sorted(pairs):
-            for r in problem.explorers(Explore(mission.edge(ends), mode)):  # type: ignore[arg-type]
+            for r in allowed(Explore(mission.edge(ends), mode)):  # type: ignore[arg-type]
                 sites[r.name].update(ends)
     for o in securings:
         if problem.on_site(o):
-            for r in problem.securers(Secure(o)):
+            for r in allowed(Secure(o)):
                 sites[r.name].add(o.at)
 
     path: list[Fact] = []
@@ -72,7 +76,7 @@ def route_problem_context(selection: Selection) -> dict[str, Any]:
     for mode, pairs in explorations.items():
         for ends in sorted(pairs, key=lambda p: (order[p[0]], order[p[1]])):
             edge = mission.edge(ends)
-            for r in problem.explorers(Explore(edge, mode)):  # type: ignore[arg-type]
+            for r in allowed(Explore(edge, mode)):  # type: ignore[arg-type]
                 explore_minutes = str(mission.explore_duration(problem.kind(r), edge))
                 for f, t in (edge.ends, edge.ends[::-1]):
                     explore.append(Fact(f"can_explore_{mode}", (r.name, f, t)))
@@ -81,7 +85,7 @@ def route_problem_context(selection: Selection) -> dict[str, Any]:
     obstacles: list[Fact] = []
     for o in securings:
         obstacles.append(Fact("obs_loc", (o.name,), o.at))
-        obstacles += [Fact("can_secure", (r.name, o.name)) for r in problem.securers(Secure(o))]
+        obstacles += [Fact("can_secure", (r.name, o.name)) for r in allowed(Secure(o))]
 
     initial = [Fact("loc", (v.name,), v.at) for v in mission.vehicles]
     walked = {frozenset(e) for e in edges}
@@ -125,13 +129,17 @@ def route_problem_context(selection: Selection) -> dict[str, Any]:
 
 def render_route(mission: Mission, source: str, choice: Choice | None = None) -> tuple[str, str]:
     """The route model's domain and problem files for ``mission``, headers included, with the
-    routes of ``choice`` (default: :func:`toolchain.routes.choose.choose`)."""
+    routes of ``choice`` (default: :func:`toolchain.routes.choose.choose`) and its symmetry
+    breaking."""
     from toolchain.render.environment import render_template, with_header
     from toolchain.routes.choose import choose
 
-    selection = (choice or choose(mission)).selection
+    choice = choice or choose(mission)
+    selection = choice.selection
     domain = render_template("cohoma/route.anml.j2", route_domain_context(mission, selection))
-    problem = render_template("cohoma/route_problem.anml.j2", route_problem_context(selection))
+    problem = render_template(
+        "cohoma/route_problem.anml.j2", route_problem_context(selection, choice.symmetry)
+    )
     return (
         with_header(domain, source, "domains/cohoma/route.anml.j2"),
         with_header(problem, source, "domains/cohoma/route_problem.anml.j2"),

@@ -17,6 +17,7 @@ from toolchain.routes.improve import improve
 from toolchain.routes.problem import TICKS, Group, RouteProblem
 from toolchain.routes.schedule import Schedule
 from toolchain.routes.selection import Selection
+from toolchain.routes.symmetry import Symmetry, need_order
 
 MODEL_ROUTES = 50
 """At most this many routes per group in the rendered model (the best bounds first)."""
@@ -41,14 +42,18 @@ class Choice:
     selection: Selection
     schedule: Schedule
     seconds: float  # spent choosing, the heuristic included
+    symmetry: bool = True
+    """Identical robots are restricted by rank (toolchain.routes.symmetry); ``schedule``
+    is renamed to match."""
 
     @property
     def lower_bound(self) -> Fraction:
         return self.selection.lower_bound()
 
 
-def choose(mission: Mission, cap: int | None = None) -> Choice:
-    """The routes to model (at most ``cap`` per group, default MODEL_ROUTES). Raises
+def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> Choice:
+    """The routes to model (at most ``cap`` per group, default MODEL_ROUTES), with identical
+    robots restricted by rank unless ``symmetry`` is False. Raises
     HanmlError (exit 4) when no plan exists: a group has no route whose needs the fleet can
     all meet."""
     started = time.perf_counter()
@@ -86,7 +91,10 @@ def choose(mission: Mission, cap: int | None = None) -> Choice:
         used.append(mine)
     schedule = Schedule(tuple(used), schedule.jobs, schedule.walks)
     selection = Selection(problem, tuple(kept))
-    return Choice(problem, bounds, selection, schedule, time.perf_counter() - started)
+    order = need_order(selection)
+    schedule = Symmetry(problem, order, symmetry).canonical(schedule, order)
+    seconds = time.perf_counter() - started
+    return Choice(problem, bounds, selection, schedule, seconds, symmetry)
 
 
 def refuse_unsupported(mission: Mission) -> None:

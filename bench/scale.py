@@ -1,0 +1,212 @@
+"""The scale table of `make bench`: generated arenas (bench/arena.py) planned with each model,
+one solve at a time, each within a time limit. For every run: the time to the first plan,
+to the best plan and to the proof, the makespan, the lower bound and the gap, and whether
+the run hit its limit.
+
+    python -m bench.scale [--limit S] [--models route,optimized] [--sizes 4x4,6x6] [--json]
+
+Two families of arenas: the fleet with the humans at the start, exploring as fast as it
+moves (the generator's defaults), and the fleet spread over the corners, exploring at 4 min
+per 100 m (slower than the humans walk), where the robots cannot simply keep ahead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from fractions import Fraction
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from bench.arena import arena  # noqa: E402
+from bench.bench import machine  # noqa: E402
+from toolchain.mission import Mission  # noqa: E402
+
+SIZES = {  # W×H: (UAVs, UGVs, traps)
+    "4x4": (1, 1, 2),
+    "5x5": (2, 2, 3),
+    "6x6": (3, 6, 4),
+    "8x8": (3, 6, 4),
+}
+FAMILIES = {
+    "together": {},
+    "spread, slow exploring": {"spread": True, "explore_pace": Fraction(4)},
+}
+MODELS = ("route", "optimized", "natural")
+
+
+@dataclass
+class Row:
+    arena: str
+    family: str
+    model: str
+    verdict: str
+    makespan: float | None
+    lower_bound: float | None
+    first: float | None  # seconds from the start of planning (rendering included)
+    best: float | None
+    proof: float | None
+    limit_hit: bool
+    load: float
+
+    @property
+    def gap(self) -> float | None:
+        if self.makespan is None or not self.lower_bound:
+            return None
+        return (self.makespan - self.lower_bound) / self.lower_bound
+
+
+def _load() -> float:
+    with open("/proc/loadavg", encoding="ascii") as f:
+        return float(f.read().split()[0])
+
+
+def route_row(mission: Mission, name: str, family: str, limit: float) -> Row:
+    from toolchain.pipeline.routing import plan_route
+
+    started = time.monotonic()
+    load = _load()
+    run = plan_route(mission, name, mode="optimal", timeout=limit, started=started)
+    verdict = run.verdict
+    makespan = float(run.plan.makespan)
+    best = run.first_seconds
+    result = run.result
+    first_plan = run.choice.schedule.makespan
+    if result is not None and result.plan is not None and result.plan.makespan < first_plan:
+        best = next(t for m, t in result.improvements if m == result.makespan)
+    proof = None
+    if verdict.kind != "best found":
+        proof = run.first_seconds if result is None else result.elapsed
+    return Row(
+        name,
+        family,
+        "route",
+        verdict.words(mission.units.time),
+        makespan,
+        float(verdict.lower_bound),
+        run.first_seconds,
+        best,
+        proof,
+        bool(result is not None and result.timed_out),
+        load,
+    )
+
+
+def paper_row(mission: Mission, name: str, family: str, model: str, limit: float) -> Row:
+    """A paper model, anytime at the mission's depth bound (it gives no lower bound)."""
+    from toolchain.convert import convert
+    from toolchain.pipeline.planning import rendered
+    from toolchain.render.cohoma import depth_bound
+    from toolchain.solve import solve
+
+    started = time.monotonic()
+    load = _load()
+    try:
+        conversion = convert(rendered(mission, Path(name), model)[2])
+        result = solve(
+            conversion,
+            mode="anytime",
+            timeout=limit,
+            max_depth=depth_bound(mission),
+            started=started,
+        )
+    except Exception as error:  # a crash is a measurement too
+        message = str(error).splitlines()[0][:60]
+        return Row(name, family, model, f"error: {message}", *(None,) * 5, False, load)
+    first = result.improvements[0][1] if result.improvements else None
+    best = None
+    if result.makespan is not None:
+        best = next(t for m, t in result.improvements if m == result.makespan)
+    verdict = {
+        "optimal": f"optimal within depth {result.depth}",
+        "solved": "best found",
+        "timeout": "no plan",
+        "unsolvable": "no plan within the depth",
+    }[result.status]
+    return Row(
+        name,
+        family,
+        model,
+        verdict,
+        None if result.makespan is None else float(result.makespan),
+        None,
+        first,
+        best,
+        result.elapsed if result.status == "optimal" else None,
+        result.timed_out,
+        load,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--limit", type=float, default=60.0, help="seconds per run")
+    parser.add_argument("--models", default=",".join(MODELS))
+    parser.add_argument("--sizes", default=",".join(SIZES))
+    parser.add_argument("--families", default=",".join(FAMILIES))
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rows: list[Row] = []
+    for size in args.sizes.split(","):
+        width, height = (int(x) for x in size.split("x"))
+        uavs, ugvs, traps = SIZES.get(size, (3, 6, 4))
+        for family in args.families.split(","):
+            mission = arena(
+                width, height, uavs=uavs, ugvs=ugvs, traps=traps, seed=args.seed,
+                **FAMILIES[family],  # type: ignore[arg-type]
+            )  # fmt: skip
+            name = f"{size} {uavs}+{ugvs}"
+            for model in args.models.split(","):
+                if model == "route":
+                    row = route_row(mission, name, family, args.limit)
+                else:
+                    row = paper_row(mission, name, family, model, args.limit)
+                rows.append(row)
+                print(f"  {row}", file=sys.stderr, flush=True)
+    if args.json:
+        found = [asdict(r) | {"gap": r.gap} for r in rows]
+        print(json.dumps({"machine": machine(), "limit_s": args.limit, "rows": found}, indent=2))
+        return 0
+    print(table(rows, args.limit, args.seed))
+    return 0
+
+
+def _s(value: float | None) -> str:
+    return "—" if value is None else f"{value:.2f}s"
+
+
+def _m(value: float | None) -> str:
+    return "—" if value is None else f"{value:g}"
+
+
+def table(rows: list[Row], limit: float, seed: int) -> str:
+    m = machine()
+    lines = [
+        f"scale table, {m['date']}: {m['cores']} cores, {m['cpu']}; seed {seed}, "
+        f"{limit:g} s per run, one run at a time (makespans and bounds in minutes with Aries's "
+        "0.1 ticks, times from the start of planning, `(limit)`: the run hit its limit, "
+        "load: the 1-minute load average at its start)",
+        "",
+        "| arena | family | model | first plan | best plan | proof | makespan | lower bound "
+        "| gap | verdict | load |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        gap = "—" if r.gap is None else f"{100 * r.gap:.1f} %"
+        verdict = r.verdict + (" (limit)" if r.limit_hit else "")
+        lines.append(
+            f"| {r.arena} | {r.family} | {r.model} | {_s(r.first)} | {_s(r.best)} | "
+            f"{_s(r.proof)} | {_m(r.makespan)} | {_m(r.lower_bound)} | {gap} | {verdict} | "
+            f"{r.load:.1f} |"
+        )
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
