@@ -133,6 +133,17 @@ def test_problem_files_are_read_after_their_domain(tmp_path: Path) -> None:
     assert [o.name for o in parse_files([problem]).objects] == ["t"]
 
 
+def test_fmt_refuses_a_fape_file_instead_of_translating_it(tmp_path: Path) -> None:
+    path = tmp_path / "x.dom.anml"
+    path.write_text(DOMAIN)
+    with pytest.raises(HanmlError) as info:
+        pipeline.fmt([path], write=True)
+    (diagnostic,) = info.value.diagnostics
+    assert "FAPE's dialect ('with')" in diagnostic.message
+    assert diagnostic.span is not None and diagnostic.span.line == 2
+    assert path.read_text() == DOMAIN
+
+
 # ------------------------------------------------------------------- the corpus
 
 

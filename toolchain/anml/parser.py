@@ -22,7 +22,7 @@ from toolchain.anml.fape import lower, with_domain
 from toolchain.anml.pieces import Objects, assemble
 from toolchain.anml.spellings import read_pragmas
 from toolchain.chronicles.model import Chronicle, Model, TaskDecl
-from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, offset_position, read_source
 from toolchain.syntax import (
     Unexpected,
     blank,
@@ -32,6 +32,7 @@ from toolchain.syntax import (
     open_at,
     parse,
     point,
+    span_of,
     starts_line,
     unclosed,
 )
@@ -168,6 +169,30 @@ def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
     if any(isinstance(i, Chronicle | TaskDecl) for i in items):
         items = [replace(i, in_domain=True) if isinstance(i, Objects) else i for i in items]
     return items, builder.diagnostics
+
+
+_FAPE_RULES = {
+    "motivated": "motivated",
+    "decomposition": ":decomposition",
+    "contains": "contains",
+    "fields": "with",
+    "transition": ":->",
+    "dot": "x.f",
+    "single_eq": "=",
+    "predicate_decl": "predicate",
+    "function_decl": "function",
+}
+
+
+def fape_construct(text: str, filename: str) -> tuple[str, Span] | None:
+    """The first construct of FAPE's dialect in a file (what it is, where), if any."""
+    tree = parse(_parser(), text, filename, _syntax_error)
+    for node in tree.iter_subtrees_topdown():
+        what = _FAPE_RULES.get(str(node.data))
+        span = span_of(filename, node.meta) if what else None
+        if what and span is not None:
+            return what, span
+    return None
 
 
 def parse_text(text: str, filename: str = "<string>") -> Model:

@@ -104,9 +104,12 @@ _EXPR_KEYWORDS = frozenset({"true", "false", "forall", "exists"})
 # Words that begin a statement at the top level of a file, or inside a body.
 _TOP_KEYWORDS = frozenset(
     {"type", "fluent", "constant", "instance", "task", "action", "method"}
+    | {"predicate", "function"}  # FAPE's declarations
     | {"when", "goal", "timepoint", "variable"}
 )
-_BODY_KEYWORDS = frozenset({"when", "goal", "timepoint", "variable"})
+_BODY_KEYWORDS = frozenset({"when", "goal", "timepoint", "variable", "motivated", "constant"})
+# FAPE's `[I] contains s : t(x);`: a statement after an interval cannot start with it.
+_AFTER_INTERVAL = "contains"
 # A name right after an object type (a parameter, a variable, an object, a fluent...)
 # cannot be one of these: the parser's state there also follows a name in an expression.
 _BINDER_KEYWORDS = frozenset({"and", "or", "xor", "implies"})
@@ -226,6 +229,8 @@ def _expr_statement(prefix: str, expr: Expr, keywords: frozenset[str]) -> list[s
         lines[0] = prefix + lines[0]
         return lines
     text = write_expr(expr) if prefix else _statement_expr(expr, keywords)
+    if prefix and leading_word(text) == _AFTER_INTERVAL:
+        text = f"({text})"
     return [f"{prefix}{text};"]
 
 
@@ -263,7 +268,10 @@ def _effects(effects: Sequence[Effect]) -> list[list[str]]:
             head = f"{write_interval(effect.interval)} forall {params}"
             statements.append(_block(head, [[f"{_effect_text(e)};"] for e in effects[i:j]]))
         else:
-            statements.append([f"{write_interval(effect.interval)} {_effect_text(effect)};"])
+            text = _effect_text(effect)
+            if leading_word(text) == _AFTER_INTERVAL:
+                text = f"({text})"
+            statements.append([f"{write_interval(effect.interval)} {text};"])
         i = j
     return statements
 

@@ -146,7 +146,7 @@ class Formatted:
 
 def format_file(path: str | Path) -> Formatted:
     """The canonical form of one file (parsed alone: a domain, a problem, or both)."""
-    from toolchain.anml.parser import parse_text
+    from toolchain.anml.parser import fape_construct, parse_text
     from toolchain.anml.writer import write
 
     file = Path(path)
@@ -156,6 +156,17 @@ def format_file(path: str | Path) -> Formatted:
             "hanml convert FILE... --to hddl writes canonical HDDL",
         )
     text = read_source(file)
+    fape = fape_construct(text, str(file))
+    if fape is not None:  # formatting would translate it to hanml's dialect
+        raise HanmlError(
+            [
+                Diagnostic(
+                    fape[1],
+                    f"hanml fmt formats hanml's ANML: this file is in FAPE's dialect ('{fape[0]}')",
+                    "hanml convert FILE... --to anml -o DIR translates it",
+                )
+            ]
+        )
     return Formatted(file, text, write(parse_text(text, str(file))))
 
 
