@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test test-slow format domains golden plan bench
+.PHONY: help install lint test test-slow format domains golden plan bench bench-ipc
 
 help: ## list the targets
 	@grep -hE '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F ':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -42,6 +42,9 @@ domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the
 golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
 	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)
 
-bench: $(STAMP) ## Table 1 measured here (3 runs per model and step), then the arena scale table
+bench: $(STAMP) ## Table 1 measured here (natural, optimized, route, hanml optimize), then the arena scale table
 	$(PY) -m bench.bench $(BENCH_ARGS)
 	$(PY) -m bench.scale $(SCALE_ARGS)
+
+bench-ipc: $(STAMP) ## hanml optimize on the IPC 2020 corpus, before and after (60 s per solve)
+	$(PY) -m bench.bench --ipc $(BENCH_ARGS)

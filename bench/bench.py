@@ -1,14 +1,20 @@
 """`make bench`: the paper's Table 1 measured here, side by side in one run.
 
-For every reference step and both models it solves in anytime mode at the depth bound the
-mission gives (repeated, medians reported) and records the time to the first plan, the time
+For every reference step and three configurations it solves in anytime mode at the depth
+bound the mission gives (repeated, medians reported): the natural model, the hand-made
+optimized model, and ``hanml``, the natural model rewritten by ``hanml optimize``
+(toolchain/reformulate, which knows nothing of CoHoMa), whose best plan is mapped back and
+validated against the natural model. It records the time to the first plan, the time
 the best plan first appeared, the time the search ended (optimality proven within the bound)
-and the makespan. It then prints the natural/optimized ratio per step from those same runs,
+and the makespan. It then prints the natural/optimized and natural/hanml ratios per step
+from those same runs,
 the split of hanml's own overhead for the optimized model, the wall time of the whole
 `hanml plan` command, and the throughput of our ANML parser against unified-planning's
 ANMLReader on the same flat files.
 
     python -m bench.bench [--runs N] [--limit S] [--json] [--steps step1,step2]
+                          [--models natural,optimized,hanml]
+    python -m bench.bench --ipc [--limit 60]   # hanml optimize on the IPC 2020 corpus
 """
 
 from __future__ import annotations
@@ -35,6 +41,9 @@ from toolchain.chronicles.check import check  # noqa: E402
 from toolchain.render.cohoma import MODELS, depth_bound, render_model  # noqa: E402
 
 STEPS = ("step1", "step2", "step3")
+HANML = "hanml"
+"""The natural model as ``hanml optimize`` rewrites it (a configuration, not a template)."""
+CONFIGURATIONS = (*MODELS, HANML)
 PAPER = {  # Table 1 of the paper: seconds to the optimal plan (other hardware, older Aries)
     "natural": {"step1": 333.59, "step2": 328.25, "step3": 308.72},
     "optimized": {"step1": 13.61, "step2": 14.17, "step3": 9.19},
@@ -49,6 +58,7 @@ class Run:
     best: float | None
     end: float  # the solve ended: optimality proven within the depth, or the limit hit
     overhead: dict[str, float] = field(default_factory=dict)
+    valid: bool | None = None  # hanml: the mapped-back plan, in the natural model
 
 
 def _mission(step: str) -> Path:
@@ -57,9 +67,13 @@ def _mission(step: str) -> Path:
 
 def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | None = None) -> Run:
     """One anytime solve at the mission's depth bound, with the overhead split (the route
-    model: its own planning, :func:`route_once`)."""
+    model: its own planning, :func:`route_once`); for :data:`HANML`, the natural model
+    rewritten by ``hanml optimize``, its plan mapped back and validated against the natural
+    model."""
     from toolchain.convert import convert
+    from toolchain.reformulate import optimize
     from toolchain.solve import solve
+    from toolchain.validate import check_plan
 
     if model == "route":
         return route_once(step, limit)
@@ -75,13 +89,18 @@ def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | Non
 
     mission = pipeline.load_mission(_mission(step))
     lap("mission")
-    domain, problem = render_model(mission, model, str(_mission(step)), tight)  # type: ignore[arg-type]
+    template = "natural" if model == HANML else model
+    domain, problem = render_model(mission, template, str(_mission(step)), tight)  # type: ignore[arg-type]
     lap("render")
     parsed = parse_sources([("domain", domain), ("problem", problem)])
     lap("parse")
     assert not check(parsed)
     lap("check")
-    conversion = convert(parsed)
+    optimization = None
+    if model == HANML:
+        optimization = optimize(parsed)
+        lap("optimize")
+    conversion = convert(optimization.model if optimization is not None else parsed)
     lap("convert")
     try:
         result = solve(conversion, mode="anytime", timeout=limit, max_depth=depth_bound(mission))
@@ -96,7 +115,10 @@ def solve_once(step: str, model: str, limit: float, tight: tuple[str, ...] | Non
         best = next(t for m, t in improvements if m == result.makespan)
     makespan = float(result.makespan) if result.makespan is not None else None
     status = result.status + (" (limit)" if result.timed_out else "")
-    return Run(status, makespan, first, best, result.elapsed, marks)
+    valid = None
+    if optimization is not None and result.plan is not None:
+        valid = check_plan(parsed, optimization.map_back(result.plan)).valid
+    return Run(status, makespan, first, best, result.elapsed, marks, valid)
 
 
 def route_once(step: str, limit: float) -> Run:
@@ -203,14 +225,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--limit", type=float, default=150.0, help="seconds per solve")
     parser.add_argument("--steps", default=",".join(STEPS))
-    parser.add_argument("--models", default=",".join(MODELS))
+    parser.add_argument("--models", default=",".join(CONFIGURATIONS))
     parser.add_argument("--json", action="store_true")
+    parser.add_argument(
+        "--ipc",
+        action="store_true",
+        help="instead: hanml optimize on the IPC 2020 corpus, before and after (bench/ipc.py)",
+    )
     parser.add_argument(
         "--ablation",
         action="store_true",
         help="instead: the optimized model with each tightening switched off in turn",
     )
     args = parser.parse_args(argv)
+    if args.ipc:
+        from bench.ipc import sweep
+
+        return sweep(60.0 if args.limit == parser.get_default("limit") else args.limit, args.json)
     if args.ablation:
         return ablation(args.steps.split(","), args.runs, args.limit, args.json)
     steps = args.steps.split(",")
@@ -222,9 +253,10 @@ def main(argv: list[str] | None = None) -> int:
             for model in models:
                 run = solve_once(step, model, args.limit)
                 runs[model][step].append(run)
+                valid = "" if run.valid is None else f", mapped back: valid={run.valid}"
                 print(
                     f"  {model:9} {step}: {run.status}, makespan {run.makespan}, "
-                    f"best at {_fmt(run.best)}, ended at {_fmt(run.end)}",
+                    f"best at {_fmt(run.best)}, ended at {_fmt(run.end)}{valid}",
                     file=sys.stderr,
                     flush=True,
                 )
@@ -240,21 +272,24 @@ def main(argv: list[str] | None = None) -> int:
                 "proof": median([r.end for r in rs if r.status == "optimal"]),
                 "end": median([r.end for r in rs]),
                 "depth": depth_bound(pipeline.load_mission(_mission(step))),
+                "valid": sorted({str(r.valid) for r in rs if r.valid is not None}),
                 "runs": [asdict(r) for r in rs],
             }
     ratios: dict[str, Any] = {}
-    if {"natural", "optimized"} <= set(models):
-        for step in steps:
-            nat, opt = table["natural"][step], table["optimized"][step]
-            ratios[step] = {
-                key: (nat[key] / opt[key]) if nat[key] and opt[key] else None
-                for key in ("first", "best", "end")
-            }
-    overhead: dict[str, float | None] = {}
-    if "optimized" in models:
-        every = [r for s in steps for r in runs["optimized"][s]]
-        for key in ("mission", "render", "parse", "check", "convert", "solve"):
-            overhead[key] = median([r.overhead.get(key) for r in every])
+    for other in ("optimized", HANML):
+        if {"natural", other} <= set(models):
+            for step in steps:
+                nat, opt = table["natural"][step], table[other][step]
+                ratios.setdefault(other, {})[step] = {
+                    key: (nat[key] / opt[key]) if nat[key] and opt[key] else None
+                    for key in ("first", "best", "end")
+                }
+    overhead: dict[str, dict[str, float | None]] = {}
+    for other in ("optimized", HANML):
+        if other in models:
+            every = [r for s in steps for r in runs[other][s]]
+            keys = [k for k in every[0].overhead if k != "solve"] + ["solve"]
+            overhead[other] = {k: median([r.overhead.get(k) for r in every]) for k in keys}
     wall = {step: cli_wall_time(step) for step in steps}
     throughput = parse_throughput()
     report = {
@@ -263,7 +298,7 @@ def main(argv: list[str] | None = None) -> int:
         "limit_s": args.limit,
         "table": table,
         "ratios": ratios,
-        "overhead_optimized": overhead,
+        "overhead": overhead,
         "cli_wall_s": wall,
         "parse": throughput,
         "paper": PAPER,
@@ -322,21 +357,21 @@ def render(report: dict[str, Any]) -> str:
     ]
     for model, steps in report["table"].items():
         for step, row in steps.items():
+            valid = f"; mapped back: valid {'/'.join(row['valid'])}" if row["valid"] else ""
             lines.append(
                 f"{model:10} {step:6} {row['depth']:>5} {_fmt(row['makespan'], ''):>9} "
                 f"{_fmt(row['first']):>11} {_fmt(row['best']):>10} {_fmt(row['proof']):>8}  "
-                f"{', '.join(row['status'])}"
+                f"{', '.join(row['status'])}{valid}"
             )
-    if report["ratios"]:
-        lines += ["", "natural / optimized (same runs)   first plan   best plan   end of search"]
-        for step, r in report["ratios"].items():
+    for other, by_step in report["ratios"].items():
+        title = f"natural / {other} (same runs)"
+        lines += ["", f"{title:33} first plan   best plan   end of search"]
+        for step, r in by_step.items():
             cells = [_fmt(r[k], "x") for k in ("first", "best", "end")]
             lines.append(f"  {step:32} {cells[0]:>10} {cells[1]:>11} {cells[2]:>15}")
-    if report["overhead_optimized"]:
-        lines += ["", "hanml's own time, optimized model (median per run):"]
-        lines.append(
-            "  " + ", ".join(f"{k} {_fmt(v)}" for k, v in report["overhead_optimized"].items())
-        )
+    for other, split in report["overhead"].items():
+        lines += ["", f"hanml's own time, {other} (median per run):"]
+        lines.append("  " + ", ".join(f"{k} {_fmt(v)}" for k, v in split.items()))
     lines += ["", "`hanml plan STEP` wall time (start-up included):"]
     lines.append("  " + ", ".join(f"{s} {_fmt(t)}" for s, t in report["cli_wall_s"].items()))
     p = report["parse"]
