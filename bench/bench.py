@@ -237,7 +237,20 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="instead: the optimized model with each tightening switched off in turn",
     )
+    parser.add_argument(
+        "--render", metavar="JSON", help="instead: print a report saved with --json again"
+    )
     args = parser.parse_args(argv)
+    if args.render:
+        saved = json.loads(Path(args.render).read_text(encoding="utf-8"))
+        if "rows" in saved:  # a --ipc report
+            from bench.ipc import render as render_ipc
+
+            print(render_ipc(saved))
+            return 0
+        saved["ratios"] = compare(saved["table"])
+        print(render(saved))
+        return 0
     if args.ipc:
         from bench.ipc import sweep
 
@@ -275,15 +288,7 @@ def main(argv: list[str] | None = None) -> int:
                 "valid": sorted({str(r.valid) for r in rs if r.valid is not None}),
                 "runs": [asdict(r) for r in rs],
             }
-    ratios: dict[str, Any] = {}
-    for other in ("optimized", HANML):
-        if {"natural", other} <= set(models):
-            for step in steps:
-                nat, opt = table["natural"][step], table[other][step]
-                ratios.setdefault(other, {})[step] = {
-                    key: (nat[key] / opt[key]) if nat[key] and opt[key] else None
-                    for key in ("first", "best", "end")
-                }
+    ratios = compare(table)
     overhead: dict[str, dict[str, float | None]] = {}
     for other in ("optimized", HANML):
         if other in models:
@@ -309,6 +314,38 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(render(report))
     return 0
+
+
+def ratio(nat: dict[str, Any], opt: dict[str, Any], key: str) -> tuple[float | None, bool]:
+    """natural / other for ``key`` (first, best, end), and whether it is only a lower
+    bound: the natural model hit the limit before it got there (no plan, a worse best
+    plan, no proof), so its own time is at least the end of its search."""
+    if not opt[key]:
+        return None, False
+    limited = any("limit" in s or s == "timeout" for s in nat["status"])
+    if key == "first":
+        reached = nat["first"] is not None
+    elif key == "best":
+        reached = nat["makespan"] is not None and nat["makespan"] <= opt["makespan"] + 1e-6
+    else:
+        reached = not limited
+    if reached and nat[key]:
+        return nat[key] / opt[key], False
+    return nat["end"] / opt[key], True
+
+
+def compare(table: dict[str, dict[str, dict[str, Any]]]) -> dict[str, Any]:
+    """The ratios natural / optimized and natural / hanml per step, from the same runs."""
+    out: dict[str, Any] = {}
+    for other in ("optimized", HANML):
+        if "natural" in table and other in table:
+            for step, nat in table["natural"].items():
+                cells = {}
+                for key in ("first", "best", "end"):
+                    value, bound = ratio(nat, table[other][step], key)
+                    cells[key], cells[f"{key}_bound"] = value, bound
+                out.setdefault(other, {})[step] = cells
+    return out
 
 
 def ablation(steps: list[str], runs: int, limit: float, as_json: bool) -> int:
@@ -365,9 +402,15 @@ def render(report: dict[str, Any]) -> str:
             )
     for other, by_step in report["ratios"].items():
         title = f"natural / {other} (same runs)"
-        lines += ["", f"{title:33} first plan   best plan   end of search"]
+        lines += [
+            "",
+            f"{title:33} first plan   best plan   end of search  (≥: natural hit the limit)",
+        ]
         for step, r in by_step.items():
-            cells = [_fmt(r[k], "x") for k in ("first", "best", "end")]
+            cells = [
+                ("≥ " if r[f"{k}_bound"] else "") + _fmt(r[k], "x")
+                for k in ("first", "best", "end")
+            ]
             lines.append(f"  {step:32} {cells[0]:>10} {cells[1]:>11} {cells[2]:>15}")
     for other, split in report["overhead"].items():
         lines += ["", f"hanml's own time, {other} (median per run):"]

@@ -340,8 +340,13 @@ def test_goal_task_becomes_a_condition_achieved_by_the_free_task() -> None:
             "the constraint end(deliver) < start(job) orders it",
         ),
         ("free_cart : roam(k1);\n", "", "no other task of the initial network moves k1"),
+        (
+            "job : work(r1);",
+            "job : work(r1);\nend(job) < start(free_cart);",
+            "free_cart: the constraint end(job) < start(free_cart) holds it back",
+        ),
     ],
-    ids=["ordered-goal", "no-free-task"],
+    ids=["ordered-goal", "no-free-task", "free-task-held-back"],
 )
 def test_goals_as_conditions_are_refused_when_unsound(
     write_file: Callable[[str, str], Path], old: str, new: str, reason: str
@@ -488,7 +493,7 @@ def test_reference_steps_keep_their_makespans(n: int, minutes: int) -> None:
 def test_ipc2020_verdicts_do_not_change() -> None:
     """Every domain of the corpus, before and after: a domain solved before is solved
     after (60 s each, mode first), and every mapped-back plan validates against the
-    original files. The measured table is docs/optimize.md."""
+    original files. The measured table (make bench-ipc) is in docs/benchmarks.md."""
     from tests.test_hddl_solve import IPC2020, _instance
 
     corpus("ipc2020-hddl")

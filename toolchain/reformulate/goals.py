@@ -11,6 +11,8 @@ Applied to a subtask ``g`` of the initial task network when
    task for the same object towards any place: a method of ``F``'s task is ``[goto(o, l) ;
    F]`` or ``[goto(o, l)]`` with ``l`` its own parameter, and ``F`` has a method without
    subtasks (it may stop); every other method of ``F``'s task cannot apply to the object;
+   no constraint or condition of the initial network names ``F``'s times (it may move the
+   object whenever the goal task would have);
 3. nothing but go-to tasks reads or writes the object's position
    (:func:`.concurrency.summaries`): moves after the goal can be dropped, moves of both
    tasks regrouped under ``F``.
@@ -174,12 +176,28 @@ def _free_task(
             continue
         why = _frees(call, goto, obj, analysis)
         if why is None:
+            why = _held_back(label_of(init, other), analysis)
+        if why is None:
             return other
         if why:
             reasons.append(f"{label_of(init, other)}: {why}")
     if reasons:
         return "no free task achieves it (" + "; ".join(reasons) + ")"
     return f"no other task of the initial network moves {obj}"
+
+
+def _held_back(label: str, analysis: Analysis) -> str | None:
+    """Why the free task ``label`` could not make the goal's moves when the goal task
+    would (a constraint or a condition of the initial network names its times), or None."""
+    init = analysis.model.problem.init
+    context = analysis.table.context(init)
+    for constraint in init.constraints:
+        if any(a.label == label for a in anchors(constraint.expr, context)):
+            return f"the constraint {print_expr(constraint.expr)} holds it back"
+    for condition in init.conditions:
+        if any(a.label == label for a in condition_anchors(condition, context)):
+            return "a condition of the problem reads its times"
+    return None
 
 
 def _frees(call: Subtask, goto: Goto, obj: str, analysis: Analysis) -> str | None:
