@@ -38,14 +38,13 @@ sys.path.insert(0, str(ROOT))
 from toolchain import pipeline  # noqa: E402
 from toolchain.anml.parser import parse_files, parse_sources  # noqa: E402
 from toolchain.chronicles.check import check  # noqa: E402
-from toolchain.render.cohoma import depth_bound, render_model  # noqa: E402
+from toolchain.render.cohoma import MODELS, depth_bound, render_model  # noqa: E402
 
 STEPS = ("step1", "step2", "step3")
 HANML = "hanml"
 """The natural model as ``hanml optimize`` rewrites it (a configuration, not a template)."""
-CONFIGURATIONS = ("natural", "optimized", HANML)
-"""The paper's two models and the tool's rewrite (the route model has its own bench,
-bench/arena.py)."""
+CONFIGURATIONS = (*MODELS, HANML)
+"""Every model of the templates, and the tool's rewrite of the natural one."""
 PAPER = {  # Table 1 of the paper: seconds to the optimal plan (other hardware, older Aries)
     "natural": {"step1": 333.59, "step2": 328.25, "step3": 308.72},
     "optimized": {"step1": 13.61, "step2": 14.17, "step3": 9.19},
