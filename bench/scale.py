@@ -35,7 +35,7 @@ SIZES = {  # W×H: (UAVs, UGVs, traps)
 }
 FAMILIES = {
     "together": {},
-    "spread, slow exploring": {"spread": True, "explore_pace": Fraction(4)},
+    "spread-slow": {"spread": True, "explore_pace": Fraction(4)},
 }
 MODELS = ("route", "optimized", "natural")
 
