@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import corpus
+from tests.conftest import ROOT, corpus
 from toolchain.anml.parser import parse_files, parse_text
 from toolchain.chronicles.model import (
     END,
@@ -298,3 +298,106 @@ def test_a_goal_cannot_assign() -> None:
         "  hint: a goal is a condition, e.g. 'goal [end] loc(H) == L8;'"
     )
     assert parse_text("goal [end] x;").problem.init.conditions[0].expr == Ref("x")
+
+
+# ------------------------------------------------ simple facts read beside lark (facts.py)
+
+
+def _spans(x: object, out: list[tuple[str, object]]) -> list[tuple[str, object]]:
+    """Every dataclass in ``x`` with its span (spans are left out of equality)."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        out.append((type(x).__name__, getattr(x, "span", None)))
+        for f in dataclasses.fields(x):
+            _spans(getattr(x, f.name), out)
+    elif isinstance(x, list | tuple):
+        for y in x:
+            _spans(y, out)
+    return out
+
+
+def _both_ways(text: str, monkeypatch: pytest.MonkeyPatch) -> tuple[object, object]:
+    """What parse_items gives with the fast path for facts, and with lark alone."""
+    from toolchain.anml import parser
+
+    def read() -> object:
+        try:
+            items, found = parser.parse_items(text, "f.anml")
+        except HanmlError as error:
+            return ("error", [(str(d), d.hint) for d in error.diagnostics])
+        return ("items", items, _spans(items, []), [(str(d), d.hint) for d in found])
+
+    fast = read()
+    with monkeypatch.context() as patch:
+        patch.setattr(parser, "split_facts", lambda text, clean, name: (text, []))
+        slow = read()
+    return fast, slow
+
+
+TRICKY_FACTS = """\
+type Location; type Robot;
+instance Location L1, L2; instance Robot r;
+constant boolean path(Robot r, Location f, Location t);
+constant integer dur(Location f, Location t);
+constant float speed(Robot r);
+constant Location home(Robot r);
+path(r, L1, L2) := true;
+  dur( L1 ,L2 ) := 12;\t
+speed(r) := 1.5;
+home(r) := L1;
+dur(L2, L1) := -3;
+dur(L1, L1) := 0; // a comment after it
+dur(L2, L2) :=
+  4;
+path(r, L2, L1) := false; path(r, L1, L1) := false;
+action go(Robot r) { duration := 3; home(r) := L2; };
+/* home(r) := L2; */
+"""
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        TRICKY_FACTS,
+        TRICKY_FACTS.replace("dur(L2, L2) :=\n  4;", "dur(L2, L2) :=\n  4"),  # a syntax error
+        TRICKY_FACTS.replace("home(r) := L1;", "home(r) := L1"),  # the next line continues it
+        TRICKY_FACTS + "type(r) := L1;\n",  # a keyword where a fact's name goes
+        TRICKY_FACTS + "home(r) := not;\n",
+        TRICKY_FACTS.replace("action go", "action go(Robot r) {\nhome(r) := L2;\n};\naction g"),
+        "constant integer c(Location l);\nc(L1) := 3;\n}\nc(L2) := 4;\n",  # an extra '}'
+    ],
+)
+def test_simple_facts_read_as_lark_reads_them(text: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    fast, slow = _both_ways(text, monkeypatch)
+    assert fast == slow
+
+
+def test_simple_facts_are_read_beside_lark() -> None:
+    from toolchain.anml.facts import split_facts
+    from toolchain.anml.parser import _skip_comments
+
+    rest, facts = split_facts(TRICKY_FACTS, _skip_comments(TRICKY_FACTS), "f.anml")
+    assert len(rest) == len(TRICKY_FACTS) and rest.count("\n") == TRICKY_FACTS.count("\n")
+    lines = [TRICKY_FACTS[offset:].split("\n")[0].strip() for offset, _ in facts]
+    assert lines == [
+        "path(r, L1, L2) := true;",
+        "dur( L1 ,L2 ) := 12;",
+        "speed(r) := 1.5;",
+        "home(r) := L1;",
+        "dur(L1, L1) := 0; // a comment after it",
+    ]  # not a negative number, a fact over two lines, two on a line, or one inside an action
+
+
+def test_every_corpus_file_reads_the_same_with_the_fast_path(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    files = sorted(corpus("up-anml").rglob("*.anml")) + sorted(corpus("fape-hier").rglob("*.anml"))
+    files += sorted((ROOT / "problems").rglob("*.anml")) + sorted(
+        (ROOT / "domains").rglob("*.anml")
+    )
+    assert len(files) > 50
+    for path in files:
+        text = path.read_text(encoding="utf-8", errors="replace")
+        fast, slow = _both_ways(text, monkeypatch)
+        assert fast == slow, path

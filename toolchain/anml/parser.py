@@ -6,6 +6,7 @@ statements, :mod:`.expressions` the rest) and :mod:`.pieces` sorts them into a m
 
 from __future__ import annotations
 
+import heapq
 import re
 from collections.abc import Sequence
 from dataclasses import replace
@@ -18,6 +19,7 @@ from lark.exceptions import VisitError
 from lark.tree import Tree
 
 from toolchain.anml.builder import Builder
+from toolchain.anml.facts import split_facts
 from toolchain.anml.fape import lower, with_domain
 from toolchain.anml.pieces import Objects, assemble
 from toolchain.anml.spellings import read_pragmas
@@ -159,12 +161,22 @@ def _still_open(clean: str, offset: int) -> tuple[int, re.Match[str]] | None:
 def parse_items(text: str, filename: str) -> tuple[list[Any], list[Diagnostic]]:
     """The items of one file (declarations and statements, not yet assembled) and the
     problems found while shaping them. A syntax error raises at once."""
-    tree = parse(_parser(), text, filename, _syntax_error)
+    rest, facts = split_facts(text, _skip_comments(text), filename)
+
+    def explain(error: Unexpected, _rest: str, name: str) -> Diagnostic:
+        return _syntax_error(error, text, name)  # offsets in `rest` are offsets in `text`
+
+    tree = parse(_parser(), rest, filename, explain)
     builder = Builder(filename)
     try:
-        items: list[Any] = [builder.transform(cast(Tree[Token], child)) for child in tree.children]
+        parsed = [
+            (child.meta.start_pos if not child.meta.empty else 0, builder.transform(child))
+            for child in cast(list[Tree[Token]], tree.children)
+        ]
     except VisitError as error:  # pragma: no cover - a bug in the builder
         raise error.orig_exc from None
+    # the simple facts read beside lark go back in their place (both lists are in order)
+    items: list[Any] = [item for _, item in heapq.merge(parsed, facts, key=lambda p: p[0])]
     # a file that declares chronicles or tasks is a domain: its instances are the domain's
     if any(isinstance(i, Chronicle | TaskDecl) for i in items):
         items = [replace(i, in_domain=True) if isinstance(i, Objects) else i for i in items]
