@@ -61,6 +61,21 @@ def corpus(name: str) -> Path:
     return path
 
 
+# ------------------------------------------------------------------ the run cache
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _own_cache(tmp_path_factory: pytest.TempPathFactory) -> Generator[None, None, None]:
+    """The suite's runs share a cache of their own (toolchain/cache.py), not the user's."""
+    before = os.environ.get("HANML_CACHE_DIR")
+    os.environ["HANML_CACHE_DIR"] = str(tmp_path_factory.mktemp("hanml-cache"))
+    yield
+    if before is None:
+        os.environ.pop("HANML_CACHE_DIR", None)
+    else:
+        os.environ["HANML_CACHE_DIR"] = before
+
+
 # ----------------------------------------------------------------------- hypothesis
 
 _HEALTH = [HealthCheck.too_slow]  # the shared 2-core machine makes generation slow at times

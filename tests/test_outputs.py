@@ -37,6 +37,9 @@ def _render_killed_between_renames(
     done: list[str] = []
 
     def replace_then_die(src: str, dst: str | Path) -> None:
+        if Path(dst).parent != out:  # another file (the run cache's entry): not counted
+            real(src, dst)
+            return
         if done:
             raise SystemExit("killed")  # the process ends between the two renames
         real(src, dst)

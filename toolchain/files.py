@@ -114,12 +114,13 @@ def write_files(
     return list(changed)
 
 
-def write_atomic(path: str | Path, text: str) -> None:
-    """Replace ``path`` with ``text`` so that a crash leaves the old file or the new one."""
+def write_atomic(path: str | Path, text: str | bytes) -> None:
+    """Replace ``path`` with ``text`` (UTF-8 text, or bytes as they are) so that a crash
+    leaves the old file or the new one."""
     write_all_atomic({Path(path): text})
 
 
-def write_all_atomic(targets: Mapping[Path, str]) -> None:
+def write_all_atomic(targets: Mapping[Path, str | bytes]) -> None:
     """Write every target or none: each text goes to a temporary file beside its target
     (fsynced, with the target's permissions, or the umask's for a new file), then each is
     renamed over its target. On any failure the temporary files are removed; a file that
@@ -135,10 +136,16 @@ def write_all_atomic(targets: Mapping[Path, str]) -> None:
                 prefix=f".{current.name}.", suffix=".tmp", dir=current.parent
             )
             staged.append((tmp, current))
-            with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
-                handle.write(text)
-                handle.flush()
-                os.fsync(handle.fileno())
+            if isinstance(text, bytes):
+                with os.fdopen(fd, "wb") as binary:
+                    binary.write(text)
+                    binary.flush()
+                    os.fsync(binary.fileno())
+            else:
+                with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+                    handle.write(text)
+                    handle.flush()
+                    os.fsync(handle.fileno())
             mode = current.stat().st_mode & 0o777 if current.exists() else 0o666 & ~umask
             os.chmod(tmp, mode)
         for tmp, current in staged:

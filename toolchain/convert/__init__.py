@@ -7,8 +7,12 @@ objects and labels the user wrote. unified-planning is imported only in this pac
 :mod:`toolchain.solve`.
 """
 
+# isort: off
+from toolchain.convert import light  # first, before UP: no ConfigSpace (scipy) until used
 from toolchain.convert.converter import AUX_MAX_DURATION, Conversion, Converter, convert
 from toolchain.convert.reverse import ActionOrigin, MethodOrigin, ReverseMap
+
+# isort: on
 
 __all__ = [
     "AUX_MAX_DURATION",
@@ -18,4 +22,5 @@ __all__ = [
     "MethodOrigin",
     "ReverseMap",
     "convert",
+    "light",
 ]

@@ -23,7 +23,7 @@ from unified_planning.model import FNode
 from unified_planning.model.htn import HierarchicalProblem, Task, TaskNetwork
 from unified_planning.model.timing import Timing
 
-from toolchain.chronicles.model import Chronicle, Expr, Interval, Model, Param, Ref, StateVar
+from toolchain.chronicles.model import Chronicle, Expr, Interval, Lit, Model, Param, Ref, StateVar
 from toolchain.chronicles.scope import Context, SymbolTable
 from toolchain.chronicles.timing import TimeError, TimePoint, timepoint
 from toolchain.convert.expressions import Expressions
@@ -75,6 +75,7 @@ class Lowering:
         self.transition: dict[str, upm.Fluent] = {}  # user state variable → its lock fluent
         self.tasks: dict[str, Task] = {}
         self.callables: dict[str, Target] = {}
+        self._constants: dict[tuple[object, ...], FNode] = {}
         self.up_names: dict[tuple[str, str], str] = {}
         self._marker: upm.DurativeAction | None = None
         self.exprs = Expressions(self.env, self.table, self.user_types, self.fluents, self.objects)
@@ -118,10 +119,18 @@ class Lowering:
         return up_params, {p.name: self.em.ParameterExp(p) for p in up_params}
 
     def constant_value(self, expr: Expr, span: Span | None) -> FNode:
+        # a bare name or a literal means the same everywhere: converted once (a problem's
+        # thousands of facts name the same few objects); a refusal is never remembered
+        key = _plain_key(expr)
+        known = self._constants.get(key) if key is not None else None
+        if known is not None:
+            return known
         node = self.exprs.value(expr, self.table.context(None), {})
         node = self.env.simplifier.simplify(node)
         if not (node.is_constant() or node.is_object_exp()):
             raise Refused(span, "a value given without a time must be a literal or an object")
+        if key is not None:
+            self._constants[key] = node
         return node
 
     def number(self, value: Fraction) -> FNode:
@@ -221,3 +230,12 @@ class Room:
         self.user_types, self.fluents, self.objects = state.user_types, state.fluents, state.objects
         self.static, self.transition = state.static, state.transition
         self.tasks, self.callables = state.tasks, state.callables
+
+
+def _plain_key(expr: Expr) -> tuple[object, ...] | None:
+    """What identifies a bare name or a literal (None for anything else)."""
+    if isinstance(expr, Ref) and not expr.args:
+        return ("name", expr.name)
+    if isinstance(expr, Lit):
+        return ("literal", expr.kind, expr.value)
+    return None

@@ -72,26 +72,44 @@ def model_name(model: str) -> ModelName:
 
 def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str, Model]:
     """A mission rendered with ``model`` (a known one): the domain's and the problem's text,
-    and their checked model (a problem in it is a template bug)."""
-    from toolchain.anml.parser import parse_sources
-    from toolchain.chronicles.check import check
-    from toolchain.render.cohoma import render_model
+    and their checked model (a problem in it is a template bug).
 
+    The same mission, model and hanml give the same result: it is kept in the cache
+    (:mod:`toolchain.cache`, keyed on the mission's content), and a run that finds it there
+    neither renders, nor parses, nor checks again (the route model is rendered each time)."""
     if model == "route":
         from toolchain.pipeline.routing import rendered_route
 
         return rendered_route(mission, mission_path)
-    domain, problem = render_model(mission, model_name(model), str(mission_path))
-    parsed = parse_sources(
-        [
-            (f"<{model} domain of {mission_path}>", domain),
-            (f"<{model} problem of {mission_path}>", problem),
-        ]
+    from toolchain.cache import cached
+    from toolchain.render import DOMAINS
+
+    name = model_name(model)
+
+    def compute() -> tuple[str, str, Model]:
+        from toolchain.anml.parser import parse_sources
+        from toolchain.chronicles.check import check
+        from toolchain.render.cohoma import render_model
+
+        domain, problem = render_model(mission, name, str(mission_path))
+        parsed = parse_sources(
+            [
+                (f"<{model} domain of {mission_path}>", domain),
+                (f"<{model} problem of {mission_path}>", problem),
+            ]
+        )
+        errors = check(parsed)
+        if errors:
+            raise template_bug(errors)
+        return domain, problem, parsed
+
+    return cached(
+        "rendered",
+        (repr(mission), str(mission_path), name),
+        compute,
+        templates=DOMAINS,
+        libraries=("jinja2", "lark", "networkx"),
     )
-    errors = check(parsed)
-    if errors:
-        raise template_bug(errors)
-    return domain, problem, parsed
 
 
 def planning_model(

@@ -3,23 +3,20 @@
 
 from __future__ import annotations
 
-import os
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 import jinja2
 
 from toolchain.diagnostics import HanmlError, fail
+from toolchain.render import DOMAINS as DOMAINS
+from toolchain.render import ROOT as ROOT
 from toolchain.render.header import (  # the headers live without jinja2 (check reads them)
     FileState as FileState,
 )
 from toolchain.render.header import body_hash as body_hash
 from toolchain.render.header import file_state as file_state
 from toolchain.render.header import with_header as with_header
-
-ROOT = Path(__file__).resolve().parents[2]
-DOMAINS = Path(os.environ.get("HANML_DOMAINS", ROOT / "domains"))
 
 
 @cache
