@@ -42,9 +42,10 @@ domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the
 golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
 	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)
 
-bench: $(STAMP) ## Table 1 measured here (natural, optimized, route, hanml optimize), then the arena scale table
+bench: $(STAMP) ## Table 1 measured here (natural, optimized, route, hanml optimize), the arena scale table, the size table
 	$(PY) -m bench.bench $(BENCH_ARGS)
 	$(PY) -m bench.scale $(SCALE_ARGS)
+	$(PY) -m bench.sizes
 
 bench-ipc: $(STAMP) ## hanml optimize on the IPC 2020 corpus, before and after (60 s per solve)
 	$(PY) -m bench.bench --ipc $(BENCH_ARGS)

@@ -79,7 +79,7 @@ class Conditions(Room):
     def _samples(self, patterns: set[ReadPattern], lo: Instant, hi: Instant) -> list[Instant]:
         """Instants that cover every state of the read state variables in ``[lo, hi]``."""
         points = {lo, hi}
-        for mark in self.timelines.breakpoints(patterns):
+        for mark in self.timelines.breakpoints_within(patterns, lo.value, hi.value):
             for point in (Instant(mark, 0), Instant(mark, 1)):
                 if lo <= point <= hi:
                     points.add(point)
@@ -154,10 +154,8 @@ class Conditions(Room):
         the interval were caught by the samples)."""
         for pattern in patterns:
             for key in self.timelines.keys(pattern):
-                for effect in self.timelines.of(key):
+                for effect in self.timelines.touching(key, lo, hi):
                     if effect.action is None or effect.owner == instance.id:
-                        continue
-                    if not (at(effect.start) <= hi and lo <= at(effect.end)):
                         continue
                     if not self._changes(effect):
                         continue

@@ -21,6 +21,7 @@ are the initial state: they hold from time 0 on, including at 0.
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -289,40 +290,42 @@ class GroundEffect:
 
 
 class Timelines:
-    """Every effect of the plan, per state variable, and the value at any instant."""
+    """Every effect of the plan, per state variable, and the value at any instant.
+
+    Linear in the plan: each state variable's effects are sorted once (by end, then start,
+    in the order they came), with the value after each one and the earliest start of the
+    transitions from each one on, so a value, the times of change inside an interval and
+    the effects that touch an interval are found by bisection (:class:`_Index`)."""
 
     def __init__(self, world: World) -> None:
         self.world = world
         self.effects: dict[SVKey, list[GroundEffect]] = {}
         self.by_name: dict[str, set[SVKey]] = {}
+        self._indexes: dict[SVKey, _Index] = {}
 
     def add(self, effect: GroundEffect) -> None:
-        effects = self.effects.setdefault(effect.key, [])
-        effects.append(effect)
-        effects.sort(key=lambda e: (e.end, e.start))
+        self.effects.setdefault(effect.key, []).append(effect)
+        self._indexes.pop(effect.key, None)
         self.by_name.setdefault(effect.key[0], set()).add(effect.key)
 
+    def _index(self, key: SVKey) -> _Index:
+        index = self._indexes.get(key)
+        if index is None:
+            effects = self.effects.get(key, [])
+            effects.sort(key=lambda e: (e.end, e.start))  # stable: equal ones as they came
+            index = self._indexes[key] = _Index(key, effects, self.world.initial(key))
+        return index
+
     def of(self, key: SVKey) -> list[GroundEffect]:
-        return self.effects.get(key, [])
+        return self._index(key).effects if key in self.effects else []
 
     def value(self, key: SVKey, when: Instant) -> Value:
-        value = self.world.initial(key)
-        for effect in self.of(key):
-            if effect.transition and at(effect.start) < when <= at(effect.end):
-                raise EvalError(
-                    f"{show_key(key)} is changing then ({effect.by})",
-                    effect,
-                )
-            if at(effect.end) < when:
-                if effect.op == ":=":
-                    value = effect.value
-                else:
-                    if not isinstance(value, Fraction) or not isinstance(effect.value, Fraction):
-                        raise EvalError(f"{show_key(key)} has no number to change", effect)
-                    value = value + effect.value if effect.op == ":+=" else value - effect.value
-        if value is None:
-            raise EvalError(f"{show_key(key)} has no value")
-        return value
+        if key not in self.effects:
+            value = self.world.initial(key)
+            if value is None:
+                raise EvalError(f"{show_key(key)} has no value")
+            return value
+        return self._index(key).value(when)
 
     def keys(self, pattern: tuple[str, tuple[Value, ...] | None]) -> Iterable[SVKey]:
         name, args = pattern
@@ -337,10 +340,89 @@ class Timelines:
         times: set[Fraction] = set()
         for pattern in patterns:
             for key in self.keys(pattern):
-                for effect in self.of(key):
-                    times.add(effect.start)
-                    times.add(effect.end)
+                if key in self.effects:
+                    times.update(self._index(key).times)
         return sorted(times)
+
+    def breakpoints_within(
+        self, patterns: Iterable[tuple[str, tuple[Value, ...] | None]], lo: Fraction, hi: Fraction
+    ) -> list[Fraction]:
+        """:meth:`breakpoints` from ``lo`` to ``hi`` (both included)."""
+        times: set[Fraction] = set()
+        for pattern in patterns:
+            for key in self.keys(pattern):
+                if key in self.effects:
+                    all_times = self._index(key).times
+                    times.update(
+                        all_times[bisect_left(all_times, lo) : bisect_right(all_times, hi)]
+                    )
+        return sorted(times)
+
+    def touching(self, key: SVKey, lo: Instant, hi: Instant) -> list[GroundEffect]:
+        """The effects on ``key`` with ``at(start) <= hi`` and ``lo <= at(end)``, in order."""
+        if key not in self.effects:
+            return []
+        return self._index(key).touching(lo, hi)
+
+
+class _Index:
+    """One state variable's effects, sorted by end (then start), with what a query needs."""
+
+    def __init__(self, key: SVKey, effects: list[GroundEffect], initial: Value | None) -> None:
+        self.key = key
+        self.effects = effects
+        self.ends = [at(e.end) for e in effects]
+        self.times = sorted({t for e in effects for t in (e.start, e.end)})
+        self.longest = max((e.end - e.start for e in effects), default=Fraction(0))
+        # after[i]: the value once effects[:i] are done (an EvalError once one cannot be)
+        self.after: list[Value | EvalError | None] = [initial]
+        value: Value | EvalError | None = initial
+        for effect in effects:
+            if isinstance(value, EvalError):
+                pass
+            elif effect.op == ":=":
+                value = effect.value
+            elif not isinstance(value, Fraction) or not isinstance(effect.value, Fraction):
+                value = EvalError(f"{show_key(key)} has no number to change", effect)
+            else:
+                value = value + effect.value if effect.op == ":+=" else value - effect.value
+            self.after.append(value)
+        # first_start[i]: the earliest start of a transition among effects[i:]
+        inf = None
+        self.first_start: list[Fraction | None] = [inf] * (len(effects) + 1)
+        for i in range(len(effects) - 1, -1, -1):
+            effect, later = effects[i], self.first_start[i + 1]
+            if effect.transition and (later is None or effect.start < later):
+                self.first_start[i] = effect.start
+            else:
+                self.first_start[i] = later
+
+    def value(self, when: Instant) -> Value:
+        """The effects that end strictly before ``when`` are done; a transition over it
+        leaves the value undetermined (module docstring)."""
+        done = bisect_left(self.ends, when)
+        value = self.after[done]
+        if isinstance(value, EvalError):
+            raise value
+        earliest = self.first_start[done]
+        if earliest is not None and at(earliest) < when:
+            for effect in self.effects[done:]:
+                if effect.transition and at(effect.start) < when <= at(effect.end):
+                    raise EvalError(f"{show_key(self.key)} is changing then ({effect.by})", effect)
+        if value is None:
+            raise EvalError(f"{show_key(self.key)} has no value")
+        return value
+
+    def touching(self, lo: Instant, hi: Instant) -> list[GroundEffect]:
+        out: list[GroundEffect] = []
+        # an effect that starts by hi ends by hi + the longest effect: the scan stops there
+        for i in range(bisect_left(self.ends, lo), len(self.effects)):
+            effect = self.effects[i]
+            if effect.end > hi.value + self.longest:
+                break
+            if at(effect.start) <= hi and lo <= self.ends[i]:
+                out.append(effect)
+        return out
 
 
 # ------------------------------------------------------------------------ evaluation
