@@ -846,3 +846,71 @@ def test_mutated_plans_are_rejected_unless_still_valid(
     if ours.valid:
         assert up_valid, f"{edit}: we accept, UP rejects"
     assert flat.valid == up_valid, f"{edit}: ours {list(flat.violations)}, UP valid={up_valid}"
+
+
+def _naive_value(effects: list[Any], initial: Any, key: Any, when: Any) -> Any:
+    """The timelines' value as first written: every effect scanned (the reference)."""
+    from toolchain.validate.semantics import EvalError, at
+
+    value = initial
+    for effect in sorted(effects, key=lambda e: (e.end, e.start)):
+        if effect.transition and at(effect.start) < when <= at(effect.end):
+            raise EvalError("changing", effect)
+        if at(effect.end) < when:
+            if effect.op == ":=":
+                value = effect.value
+            elif not isinstance(value, Fraction) or not isinstance(effect.value, Fraction):
+                raise EvalError("no number", effect)
+            else:
+                value = value + effect.value if effect.op == ":+=" else value - effect.value
+    if value is None:
+        raise EvalError("no value")
+    return value
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_indexed_timelines_give_the_values_of_a_full_scan(seed: int) -> None:
+    """Timelines answer by bisection (semantics._Index): the same values, the same
+    undetermined instants and the same effects touching an interval as a scan of all."""
+    import random
+
+    from toolchain.validate.semantics import EvalError, GroundEffect, Instant, Timelines
+
+    rng = random.Random(seed)
+    key = ("x", ())
+    initial = rng.choice([None, Fraction(0), Fraction(3), "A"])
+
+    class World:
+        def initial(self, k: Any) -> Any:
+            return initial
+
+    timelines = Timelines(World())  # type: ignore[arg-type]
+    effects = []
+    for i in range(rng.randrange(0, 12)):
+        start = Fraction(rng.randrange(0, 20), rng.choice([1, 2]))
+        end = start + Fraction(rng.choice([0, 0, 1, 3]))
+        op = rng.choice([":=", ":=", ":+=", ":-="])
+        value = rng.choice(["A", "B"]) if op == ":=" and rng.random() < 0.3 else Fraction(i)
+        effect = GroundEffect(key, start, end, op, value, f"a{i}", f"a{i}")  # type: ignore[arg-type]
+        effects.append(effect)
+        timelines.add(effect)
+
+    def outcome(job: Any) -> Any:
+        try:
+            return ("value", job())
+        except EvalError as error:
+            return ("error", error.effect)
+
+    for _ in range(60):
+        when = Instant(Fraction(rng.randrange(-2, 50), 2), rng.choice([-1, 0, 1]))
+        assert outcome(lambda w=when: timelines.value(key, w)) == outcome(
+            lambda w=when: _naive_value(effects, initial, key, w)
+        )
+        lo, hi = sorted([when, Instant(Fraction(rng.randrange(-2, 50), 2), 0)])
+        touching = [
+            e for e in timelines.of(key) if Instant(e.start, 0) <= hi and lo <= Instant(e.end, 0)
+        ]
+        assert timelines.touching(key, lo, hi) == touching
+        assert timelines.breakpoints_within([("x", ())], lo.value, hi.value) == [
+            t for t in timelines.breakpoints([("x", ())]) if lo.value <= t <= hi.value
+        ]
