@@ -115,8 +115,10 @@ def test_instantaneous_action_conditions_at_start_effects_at_end() -> None:
         Condition(AT_START, Ref("road", (v("a"), v("b")))),
         Condition(AT_START, Op("not", (Op("==", (v("a"), v("b"))),))),
     )
+    # the delete is guarded: where a = b the add wins (docs/hddl.md, "Delete and add")
+    guard = Condition(AT_END, Op("!=", (v("a"), v("b"))))
     assert move.effects == (
-        Effect(AT_END, Ref("at", (v("v"), v("a"))), ":=", Lit(False)),
+        Effect(AT_END, Ref("at", (v("v"), v("a"))), ":=", Lit(False), when=(guard,)),
         Effect(AT_END, Ref("at", (v("v"), v("b"))), ":=", Lit(True)),
     )
 
@@ -324,12 +326,74 @@ def test_duplicate_type_with_the_same_parent() -> None:
 def test_multiple_inheritance_is_an_error() -> None:
     text = "(define (domain d)\n  (:types a - b\n          a - c))\n"
     assert errors(text) == (
-        "x.hddl:3:15: error: type 'a' declared with parent 'c', but it already has parent "
-        "'b' at x.hddl:2:15\n"
+        "x.hddl:3:15: error: type 'a' has two parents, 'b' (at x.hddl:2:15) and 'c', neither "
+        "below the other: the chronicle model has single inheritance\n"
         "   3 |           a - c))\n"
         "     |               ^\n"
-        "  hint: the chronicle model has single inheritance: a type has one parent"
+        "  hint: give the type one parent, or make one parent a subtype of the other"
     )
+
+
+# ------------------------------------------------------------- IPC files as they are
+
+
+def test_ipc_files_as_they_are(capsys: pytest.CaptureFixture[str]) -> None:
+    """What pandaPIparser accepts: each accepted with a positioned warning (docs/hddl.md,
+    "Tolerances"), and a problem file named .pddl."""
+    from toolchain import pipeline
+
+    files = [HDDL / "ipc_as_they_are_domain.hddl", HDDL / "ipc_as_they_are_problem.pddl"]
+    model = pipeline.load(files)
+    said = capsys.readouterr().err
+    warnings = [
+        (w.span.file.rsplit("/", 1)[-1], w.span.line, w.span.column)
+        for w in model.warnings
+        if w.span
+    ]
+    assert warnings == [
+        ("ipc_as_they_are_domain.hddl", 12, 17),  # big-truck - vehicle: redundant
+        ("ipc_as_they_are_domain.hddl", 19, 23),  # (drive ?v ?p): the cast
+        ("ipc_as_they_are_problem.pddl", 3, 13),  # depot, the domain's constant again
+    ]
+    assert all(w.severity == "warning" for w in model.warnings)
+    assert said.count("warning:") == 3 and "ipc_as_they_are_domain.hddl:19:23" in said
+    assert [(t.name, t.parent) for t in model.domain.types if t.name == "big_truck"] == [
+        ("big_truck", "truck")
+    ]
+    (method,) = model.domain.methods
+    assert method.params[0].type == ObjectType("truck")  # narrowed: only trucks drive
+    assert [o.name for o in model.problem.objects] == ["t1", "home"]
+    assert [o.name for o in model.domain.objects] == ["depot"]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (  # a parent below the other one: the nearer one is kept
+            "(define (domain d) (:types a - c a - b b - c))",
+            None,
+        ),
+        (
+            "(define (domain d) (:types a b c) (:task t :parameters (?x - b))\n"
+            "  (:method m :parameters (?x - a) :task (t ?x) :subtasks ()))",
+            "x.hddl:2:45: error: '?x' (a a) is passed to 't' as a b: no object is both",
+        ),
+        (
+            "(define (domain d) (:types a b) (:constants k - a))\n"
+            "(define (problem p) (:domain d) (:objects k - b))",
+            "x.hddl:2:43: error: the object 'k' is declared as a b, but it is the domain's "
+            "constant 'k' at x.hddl:1:45, a a",
+        ),
+    ],
+    ids=["nearer-parent", "cast-between-unrelated-types", "constant-with-another-type"],
+)
+def test_ipc_tolerances_where_the_meaning_is_not_clear(text: str, message: str | None) -> None:
+    if message is None:
+        model = parse_text(text, "x.hddl")
+        assert [(t.name, t.parent) for t in model.domain.types][0] == ("a", "b")
+        assert [w.span.column for w in model.warnings if w.span] == [38]  # the "- b"
+        return
+    assert errors(text).startswith(message)
 
 
 # ------------------------------------------------------------------- diagnostics
@@ -587,3 +651,46 @@ def test_chronicle_kinds() -> None:
     kinds = {c.kind for c in (*model.domain.actions, *model.domain.methods)}
     assert kinds == {"action", "method"}
     assert isinstance(model.problem.init, Chronicle) and model.problem.init.kind == "initial"
+
+
+def test_the_problem_variables_take_their_values_from_the_root_tasks() -> None:
+    """``:htn :parameters`` (Woodworking's): the validator reads their values off the
+    arguments of the root tasks; a task that passes another value is not the one asked."""
+    from fractions import Fraction
+
+    from toolchain.plan import DecompositionNode, Plan, TimedAction
+    from toolchain.validate import validate
+
+    model = parse_text(
+        "(define (domain d) (:requirements :typing :hierarchy)\n"
+        "  (:types place) (:predicates (at ?p - place) (seen ?p - place))\n"
+        "  (:task look :parameters (?p - place))\n"
+        "  (:method m :parameters (?p - place) :task (look ?p) :subtasks (see ?p))\n"
+        "  (:action see :parameters (?p - place) :precondition (at ?p) :effect (seen ?p)))\n"
+        "(define (problem p) (:domain d) (:objects a b - place)\n"
+        "  (:htn :parameters (?x - place) :subtasks (and (t1 (look ?x)) (t2 (look ?x))))\n"
+        "  (:init (at a) (at b)))\n"
+    )
+
+    def plan(first: str, second: str) -> Plan:
+        actions = (
+            TimedAction("a1", Fraction(0), Fraction(0), "see", (first,)),
+            TimedAction("a2", Fraction(1), Fraction(0), "see", (second,)),
+        )
+        roots = tuple(
+            DecompositionNode(
+                label,
+                label,
+                "look",
+                (place,),
+                "m",
+                (place,),
+                (DecompositionNode(f"{label}/task0", "task0", "see", (place,), action=ident),),
+            )
+            for label, place, ident in (("t1", first, "a1"), ("t2", second, "a2"))
+        )
+        return Plan(actions, roots)
+
+    assert validate(model, plan("a", "a")) == []
+    (violation,) = validate(model, plan("a", "b"))
+    assert "t2 is look(b), but the problem asks for t2: look(a)" in violation.message

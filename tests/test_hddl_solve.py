@@ -76,8 +76,6 @@ UNSOLVED = {
     "2020-to-Logistics-Learned-ECAI-16": "no plan within 60 s",
     "2020-to-Minecraft-Player": "no plan within 60 s",
     "2020-to-Multiarm-Blocksworld": "no plan within 60 s",
-    "2020-to-Woodworking": "Aries: no plan exists (an atom deleted and added by one action "
-    "is a conflict in the chronicle model, not 'add wins' as in PDDL)",
 }
 
 TIMEOUT = {"2020-to-Minecraft-Regular": 150}

@@ -24,7 +24,7 @@ from fractions import Fraction
 from typing import Literal, TypeAlias
 
 from toolchain.chronicles.operators import OpName
-from toolchain.diagnostics import Span
+from toolchain.diagnostics import Diagnostic, Span
 
 
 def _span() -> Span | None:
@@ -403,6 +403,9 @@ class Model:
     :data:`DEFINE` holds the names of the domain and the problem instead. Like a span, it
     never takes part in equality; an ANML file keeps it in ``// @hddl`` comment lines
     (``toolchain/anml/spellings.py``)."""
+    warnings: tuple[Diagnostic, ...] = field(default=(), compare=False, hash=False, repr=False)
+    """What a front end accepted but the user should know (an IPC file's redundant type
+    parent, a narrowed variable...): positioned warnings, never part of equality."""
 
     @property
     def objects(self) -> tuple[ObjectDecl, ...]:

@@ -34,7 +34,7 @@ from toolchain.chronicles.timing import (
     difference,
 )
 from toolchain.chronicles.walk import mentions_time
-from toolchain.convert.expressions import Subst
+from toolchain.convert.expressions import Subst, negation
 from toolchain.convert.lowering import Room, Target, TimeSpec, TimingOf
 from toolchain.convert.refused import Refused, span_of
 from toolchain.convert.reverse import ActionOrigin, ActionRole, MethodOrigin
@@ -81,6 +81,8 @@ class ActionSpec:
     conditions: list[tuple[TimeSpec, FNode]] = field(default_factory=list)
     groups: list[Group] = field(default_factory=list)
     label: str | None = None
+    extra: list[upm.Type] = field(default_factory=list)
+    """The types of the trailing parameters the converter added (spare atoms)."""
 
     def group(self, when: tuple[tuple[TimeSpec, FNode], ...], span: Span | None) -> Group:
         for existing in self.groups:
@@ -300,7 +302,22 @@ class Actions(Room):
             when.append((cond_time, node))
             # the guard is read in every variant (held or negated): its locks always apply
             spec.conditions.extend((cond_time, lock) for lock in self.state.locks_for(node))
-        first = effect.when[0] if effect.when else None
+        spare = self.state.spare_positions.get(effect.target.name)
+        if (
+            when
+            and spare is not None
+            and spec.role == "action"
+            and not any(self.exprs.reads_dynamic(n, self.static) for _, n in when)
+        ):
+            target, requirement = self._spare(spec, target, spare, [n for _, n in when])
+            spec.conditions.append((when[0][0], requirement))
+            when = []
+            self.state.encoded(
+                spec.chronicle.name,
+                f"its effect on {effect.target.name} under a guard on its parameters writes a "
+                "spare atom where the guard does not hold",
+            )
+        first = effect.when[0] if effect.when and when else None
         where = (first.interval.span or first.span) if first is not None else None
         group = spec.group(tuple(when), where or span)
         kind: EffectKind = {":=": "assign", ":+=": "increase", ":-=": "decrease"}[effect.op]  # type: ignore[assignment]
@@ -324,6 +341,36 @@ class Actions(Room):
             group.effects.append(Eff(t_end, "assign", lock, self.em.FALSE()))
         group.guards.extend(guards)
 
+    def _spare(
+        self, spec: ActionSpec, target: FNode, position: int, guards: list[FNode]
+    ) -> tuple[FNode, FNode]:
+        """``f(.., x, ..) := v when g`` (``g`` over parameters and constants) as an effect
+        that always happens, on ``f(.., d, ..)``, with ``d`` a new parameter required to be
+        ``x`` where ``g`` holds and a spare object otherwise: the spare atom is read by
+        nothing (no parameter of the model ranges over the spare objects), so the effect is
+        exactly the conditional one — without variants, and without a task to choose
+        them (docs/model.md, "Guards on parameters")."""
+        up_type = target.fluent().signature[position].type
+        type_name = next(n for n, t in self.state.spare_types.items() if t == up_type)
+        taken = {p.name for p in spec.params}
+        index = 1
+        while f"spare{index}" in taken:
+            index += 1
+        param = upm.Parameter(f"spare{index}", up_type, self.env)
+        spec.params.append(param)
+        spec.extra.append(up_type)
+        spare = self.state.spare_object(type_name)
+        guard = self.em.And(*guards)
+        real = target.arg(position)
+        choice = self.em.ParameterExp(param)
+        requirement = self.em.Or(
+            self.em.And(guard, self.em.Equals(choice, real)),
+            self.em.And(negation(self.em, guard), self.em.Equals(choice, self.em.ObjectExp(spare))),
+        )
+        args = list(target.args)
+        args[position] = choice
+        return self.em.FluentExp(target.fluent(), args), requirement
+
     def emit(self, spec: ActionSpec, user_name: str | None = None) -> Target:
         """Create the UP action(s) of a spec; conditional effects are split into variants
         (wrapped in a task of the action's name when the problem is hierarchical)."""
@@ -332,7 +379,7 @@ class Actions(Room):
         if not conditional:
             action = self._make_action(spec.base, spec, always, [])
             self._record_action(action, spec, "action" if spec.role == "action" else spec.role)
-            result = Target(action, len(spec.params))
+            result = Target(action, len(spec.params) - len(spec.extra), tuple(spec.extra))
         else:
             if len(conditional) > MAX_CONDITIONAL_GROUPS:
                 raise Refused(
@@ -359,7 +406,9 @@ class Actions(Room):
                     f"its variants are the methods of the task '{result.target.name}'",
                 )
             else:
-                result = Target(variants[0], len(spec.params))
+                result = Target(
+                    variants[0], len(spec.params) - len(spec.extra), tuple(spec.extra)
+                )
         if user_name is not None:
             self.callables.setdefault(user_name, result)
         return result
@@ -374,7 +423,7 @@ class Actions(Room):
                 "guard it with a condition at one instant, e.g. 'when [start] c { ... }'",
             )
         (when,) = times
-        return when, self.em.Not(self.em.And(*[c for _, c in group.when]))
+        return when, negation(self.em, self.em.And(*[c for _, c in group.when]))
 
     def _make_action(
         self,
@@ -443,7 +492,7 @@ class Actions(Room):
             self.reverse.methods[method.name] = MethodOrigin(
                 method.name, spec.chronicle, "wrapper", spec.arity
             )
-        return Target(task, len(spec.params))
+        return Target(task, len(spec.params) - len(spec.extra), tuple(spec.extra))
 
 
 def _conjuncts(expr: Expr) -> list[Expr]:

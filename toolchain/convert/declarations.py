@@ -28,6 +28,7 @@ from toolchain.chronicles.model import (
 )
 from toolchain.chronicles.scope import Unenumerable
 from toolchain.chronicles.timing import TimeError, timepoint
+from toolchain.chronicles.walk import mentions_fluent
 from toolchain.convert.lowering import Room, Target
 from toolchain.convert.refused import Refused, span_of
 
@@ -40,6 +41,7 @@ class Declarations(Room):
     def run(self) -> None:
         for phase in (
             self._names,
+            self._spares,
             self._types,
             self._fluents,
             self._objects,
@@ -64,6 +66,31 @@ class Declarations(Room):
             for name in names:
                 if (category, name) not in self.state.up_names:
                     self.state.up_names[(category, name)] = self.names.fresh(name)
+
+    def _spares(self) -> None:
+        """The state variables some action writes under a ``when`` that reads no fluent (a
+        guard on its parameters, as the HDDL reader's "the add wins"): each gets one
+        argument (the first of a declared object type) that such an effect redirects to a
+        spare object where its guard fails (docs/model.md, "Guards on parameters")."""
+        domain = self.model.domain
+        declared = {t.name for t in domain.types}
+        for action in domain.actions:
+            context = self.table.context(action)
+            for effect in action.effects:
+                name = effect.target.name
+                if not effect.when or name in self.state.spare_positions:
+                    continue
+                inner = context.bind(effect.forall) if effect.forall else context
+                if any(mentions_fluent(c.expr, inner) for c in effect.when):
+                    continue
+                sv = self.table.state_var(name)
+                if sv is None:
+                    continue
+                for index, param in enumerate(sv.params):
+                    if isinstance(param.type, ObjectType) and param.type.name in declared:
+                        self.state.spare_positions[name] = index
+                        self.state.spare_needed.add(param.type.name)
+                        break
 
     def _uses_root(self) -> bool:
         def value_types() -> Iterable[ValueType]:
@@ -102,6 +129,11 @@ class Declarations(Room):
                         decl.span, f"type '{name}' extends the unknown type '{decl.parent}'"
                     )
                 father = make(decl.parent, (*trail, name))
+            if name in self.state.spare_needed:  # a supertype holding the spare objects too
+                father = self.env.type_manager.UserType(
+                    self.names.fresh(f"{self.state.up('type', name)}_or_spare"), father
+                )
+                self.state.spare_types[name] = father
             created = self.env.type_manager.UserType(self.state.up("type", name), father)
             self.user_types[name] = created
             return created
@@ -122,9 +154,15 @@ class Declarations(Room):
 
     def _fluent(self, sv: StateVar, static: bool) -> None:
         up_name = self.state.up("sv", sv.name)
-        fluent = upm.Fluent(
-            up_name, self.exprs.up_type(sv.type, sv.span), self.state.signature(sv.params), self.env
-        )
+        signature = self.state.signature(sv.params)
+        spare = self.state.spare_positions.get(sv.name)
+        if spare is not None:  # that argument also takes the spare objects
+            param = sv.params[spare]
+            assert isinstance(param.type, ObjectType)
+            signature[spare] = upm.Parameter(
+                signature[spare].name, self.state.spare_types[param.type.name], self.env
+            )
+        fluent = upm.Fluent(up_name, self.exprs.up_type(sv.type, sv.span), signature, self.env)
         default = self._default(sv)
         if default is None:
             self.problem.add_fluent(fluent)

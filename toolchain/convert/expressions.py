@@ -46,8 +46,20 @@ Subst = Mapping[str, FNode]
 TimeBuilder = Callable[[TimePoint, Span | None], FNode]
 
 
+def negation(em: ExpressionManager, node: FNode) -> FNode:
+    """``not node`` with the negation pushed down to the atoms (``not (a and b)`` is
+    ``not a or not b``): Aries reads ``not`` only on an atom or a comparison."""
+    if node.is_and():
+        return em.Or(*[negation(em, a) for a in node.args])
+    if node.is_or():
+        return em.And(*[negation(em, a) for a in node.args])
+    if node.is_not():
+        return node.arg(0)
+    return em.Not(node)
+
+
 def _iff(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
-    return em.Or(em.And(a, b), em.And(em.Not(a), em.Not(b)))
+    return em.Or(em.And(a, b), em.And(negation(em, a), negation(em, b)))
 
 
 def _equals(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
@@ -58,13 +70,13 @@ def _equals(em: ExpressionManager, a: FNode, b: FNode) -> FNode:
 
 
 UP_OPERATORS: dict[OpName, Callable[..., FNode]] = {
-    "not": lambda em, a: em.Not(a),
+    "not": negation,
     "and": lambda em, a, b: em.And(a, b),
     "or": lambda em, a, b: em.Or(a, b),
-    "implies": lambda em, a, b: em.Or(em.Not(a), b),
-    "xor": lambda em, a, b: em.Or(em.And(a, em.Not(b)), em.And(em.Not(a), b)),
+    "implies": lambda em, a, b: em.Or(negation(em, a), b),
+    "xor": lambda em, a, b: em.Or(em.And(a, negation(em, b)), em.And(negation(em, a), b)),
     "==": _equals,
-    "!=": lambda em, a, b: em.Not(_equals(em, a, b)),
+    "!=": lambda em, a, b: negation(em, _equals(em, a, b)),
     "<": lambda em, a, b: em.LT(a, b),
     "<=": lambda em, a, b: em.LE(a, b),
     ">": lambda em, a, b: em.GT(a, b),
@@ -76,7 +88,8 @@ UP_OPERATORS: dict[OpName, Callable[..., FNode]] = {
     "neg": lambda em, a: em.Times(em.Int(-1), a),
 }
 """Each operator of :data:`~toolchain.chronicles.operators.OPERATORS` as unified-planning
-builds it (operators Aries does not read rewritten into an equivalent)."""
+builds it (operators Aries does not read rewritten into an equivalent; negations pushed
+down to the atoms)."""
 
 
 class Expressions:

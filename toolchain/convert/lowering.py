@@ -39,10 +39,14 @@ TimingOf = Callable[[TimePoint, Span | None], Timing]
 
 @dataclass
 class Target:
-    """What a subtask may name once converted: a UP task or a UP action."""
+    """What a subtask may name once converted: a UP task or a UP action. ``arity`` counts
+    the user's arguments; ``extra`` are the types of the converter's own trailing
+    parameters (spare atoms: see :mod:`~toolchain.convert.actions`), which a subtask leaves
+    to the planner."""
 
     target: Any  # Task | DurativeAction
     arity: int
+    extra: tuple[upm.Type, ...] = ()
 
 
 class Lowering:
@@ -78,6 +82,12 @@ class Lowering:
         self._constants: dict[tuple[object, ...], FNode] = {}
         self.up_names: dict[tuple[str, str], str] = {}
         self._marker: upm.DurativeAction | None = None
+        self.spare_positions: dict[str, int] = {}
+        """State variable → the argument a guarded effect on it redirects to a spare atom."""
+        self.spare_needed: set[str] = set()
+        """The model types whose spare supertype ``spare_types`` makes."""
+        self.spare_types: dict[str, upm.Type] = {}
+        """Model type → its UP supertype that also holds the spare objects."""
         self.exprs = Expressions(self.env, self.table, self.user_types, self.fluents, self.objects)
 
     @property
@@ -207,6 +217,15 @@ class Lowering:
             self.problem.add_action(action)
             self._marker = action
         return self._marker
+
+    def spare_object(self, type_name: str) -> upm.Object:
+        """A new object of the spare supertype of ``type_name``: no parameter of the model
+        ranges over it, so an atom that holds it is read by nothing."""
+        obj = upm.Object(
+            self.names.fresh(f"spare_{type_name}"), self.spare_types[type_name], self.env
+        )
+        self.problem.add_object(obj)
+        return obj
 
     def callable_of(self, label: str | None, task: str, span: Span | None) -> Target:
         found = self.callables.get(task)

@@ -392,12 +392,23 @@ class _Network(Room):
                         f"'{s.task}' takes {target.arity} argument(s), got {len(s.args)}",
                     )
                 args = [self._argument(a, s) for a in s.args]
+                args += [self._free_argument(t) for t in target.extra]
                 out[label] = self.network.add_subtask(
                     UPSubtask(target.target, *args, ident=label, _env=self.env)
                 )
 
             self.state.guard(sub.span, make)
         return out
+
+    def _free_argument(self, up_type: upm.Type) -> FNode:
+        """An argument the model does not give (a spare atom's): the planner chooses it."""
+        if self.method is not None:
+            return self.em.ParameterExp(self.fresh_parameter(up_type))
+        taken = {v.name for v in self.network.variables}
+        index = 1
+        while f"spare{index}" in taken:
+            index += 1
+        return self.em.ParameterExp(self.network.add_variable(f"spare{index}", up_type))
 
     def _argument(self, arg: Expr, sub: Subtask) -> FNode:
         node = self.exprs.value(arg, self.context, self.subst)

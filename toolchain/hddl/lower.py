@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from dataclasses import replace
 
 from toolchain.chronicles import model as m
 from toolchain.chronicles.scope import Context
 from toolchain.chronicles.walk import mentions, substitute
+from toolchain.hddl.add_wins import unguarded
 from toolchain.hddl.form import (
     Action,
     DomainForm,
@@ -132,6 +134,7 @@ class Lowering(FormulaLowering):
         context = self.chronicle_context(action, what)
         if action.subtasks:
             raise refuse(f"{what} has subtasks: HDDL actions have none")
+        action = self.add_wins(action, what)
         name = self.names.name("action", action.name)
         params = self.params(action.params, what)
         if self.is_instantaneous(action, context):
@@ -154,6 +157,35 @@ class Lowering(FormulaLowering):
             conditions += self.timed_condition(condition, context, what)
         effects = self.effect_items(action, context, what, durative=True)
         return Action(name, params, True, tuple(duration), tuple(conditions), tuple(effects))
+
+    def add_wins(self, action: m.Chronicle, what: str) -> m.Chronicle:
+        """The action as HDDL says it (:mod:`.add_wins`): a delete guarded by "no add of
+        the same atom" is written plain (HDDL's add wins); a delete that an add may hit
+        without that guard is a conflict in the chronicle model, which HDDL would read as
+        "the add wins": the action requires that it does not happen."""
+        order = [p.name for p in action.params]
+
+        def is_object(name: str) -> bool:  # a parameter hides an object of its name
+            return name in self.object_names and name not in order
+
+        effects, clashes = unguarded(action.effects, order, is_object)
+        required: list[m.Constraint] = []
+        for delete, found in clashes:
+            if delete.when or not found or not all(t.static for t in found):
+                raise refuse(
+                    f"{what}: the effect '{show_expr(delete.target)} := false' meets an add of "
+                    "the same atom, a conflict in the chronicle model that HDDL would read as "
+                    "'the add wins'"
+                )
+            for term in found:
+                expr = term.expr(delete.span)
+                negated = (
+                    m.Op("!=", expr.args, delete.span)
+                    if isinstance(expr, m.Op) and expr.op == "=="
+                    else m.Op("not", (expr,), delete.span)
+                )
+                required.append(m.Constraint(negated, delete.span))
+        return replace(action, effects=effects, constraints=(*action.constraints, *required))
 
     def method(self, method: m.Chronicle) -> Method:
         what = f"method '{method.name}'"

@@ -122,6 +122,7 @@ class FormulaLowering:
             model.spellings,
         )
         self.fresh = 0
+        self.object_names = {o.name for o in model.objects}
 
     # -- classification and names --------------------------------------------------
 

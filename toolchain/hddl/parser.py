@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from dataclasses import replace
 from functools import cache
 from pathlib import Path
 
@@ -169,4 +170,6 @@ def _finish(reader: Reader) -> Model:
     model = reader.model()
     if reader.s.diagnostics:
         raise HanmlError(reader.s.diagnostics)
+    if reader.s.warnings:
+        model = replace(model, warnings=tuple(sorted(reader.s.warnings, key=Diagnostic.sort_key)))
     return model

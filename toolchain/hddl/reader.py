@@ -15,8 +15,10 @@ from lark import Token, Tree
 from lark.visitors import Interpreter
 
 from toolchain.chronicles import model as m
+from toolchain.hddl.add_wins import guarded
+from toolchain.hddl.casts import narrow_casts
 from toolchain.hddl.formulas import AT_END, Formulas
-from toolchain.hddl.names import DEFINE
+from toolchain.hddl.names import DEFINE, Spellings
 from toolchain.hddl.networks import Definitions, Network
 from toolchain.hddl.symbols import Symbol, Symbols, TypeInfo, key_of, ph, rewrite
 
@@ -46,6 +48,11 @@ them."""
 _DOMAIN_ONLY = frozenset({":durative-action", ":action", ":method", ":task"})
 
 
+def _is_object(name: str) -> bool:
+    """Whether a name read (a placeholder) is an object's."""
+    return name.startswith(ph("object", ""))
+
+
 @dataclass
 class _Read:
     """What the files declared so far, in order."""
@@ -61,6 +68,8 @@ class _Read:
     goals: list[m.Condition] = field(default_factory=list)
     htn: Network | None = None
     names: dict[str, str] = field(default_factory=dict)  # "domain", "problem": as written
+    second_parents: list[tuple[str, Token, m.Span | None]] = field(default_factory=list)
+    """Types declared with a second parent: the type's key, the parent, where it is."""
 
 
 class Reader(Definitions, Interpreter[Token, None]):
@@ -142,17 +151,93 @@ class Reader(Definitions, Interpreter[Token, None]):
             pass  # declared again with the same parent (or none): accepted
         elif info.parent is None:
             info.parent, info.parent_span = parent, parent_span
-        else:
-            first = types[info.parent].spelling if info.parent in types else info.parent
-            where = f" at {info.parent_span}" if info.parent_span else ""
-            self.s.error(
-                parent_span,
-                f"type '{name}' declared with parent '{parent_token}', but it already has "
-                f"parent '{first}'{where}",
-                "the chronicle model has single inheritance: a type has one parent",
-            )
+        else:  # a second parent: decided once every type is known (second_parents)
+            assert parent_token is not None
+            self.out.second_parents.append((key, parent_token, parent_span))
         if parent is not None and parent not in types and parent_token is not None:
             self.s.implicit.setdefault(parent, Symbol(str(parent_token), parent_span))
+
+    def second_parents(self) -> None:
+        """A type declared with two parents (``T - A`` and ``T - B``): one below the other
+        is clear — ``T`` is below both — so the nearer parent is kept, with a warning;
+        two parents neither below the other need multiple inheritance, which the chronicle
+        model does not have: an error at the second."""
+        types = self.s.types
+
+        def above(key: str) -> list[str]:
+            chain = [key]
+            while (parent := getattr(types.get(chain[-1]), "parent", None)) is not None:
+                if parent in chain:
+                    break  # a cycle: the checker reports it
+                chain.append(parent)
+            return chain[1:]
+
+        for key, token, span in self.out.second_parents:
+            info = types[key]
+            assert info.parent is not None
+            new, old = str(token).lower(), info.parent
+            spelled = types[old].spelling if old in types else old
+            if new in above(key):  # new is above old: nothing to change
+                self.s.warn(
+                    span,
+                    f"type '{info.spelling}' is declared below '{token}' and below "
+                    f"'{spelled}', which is itself below '{token}': '{info.spelling} - "
+                    f"{token}' says nothing more",
+                    "remove the redundant declaration",
+                )
+            elif old in above(new) or old == new:
+                info.parent, info.parent_span = new, span
+                self.s.warn(
+                    span,
+                    f"type '{info.spelling}' is declared below '{spelled}' and below "
+                    f"'{token}', which is itself below '{spelled}': its parent is '{token}'",
+                    "remove the redundant declaration",
+                )
+            else:
+                where = f" (at {info.parent_span})" if info.parent_span else ""
+                self.s.error(
+                    span,
+                    f"type '{info.spelling}' has two parents, '{spelled}'{where} and "
+                    f"'{token}', neither below the other: the chronicle model has single "
+                    "inheritance",
+                    "give the type one parent, or make one parent a subtype of the other",
+                )
+
+    def own_objects(self) -> list[m.ObjectDecl]:
+        """The problem's objects without the domain's constants it declares again: with
+        the same type that is the same object (a warning), with another an error."""
+        constants = {c.name: c for c in self.out.constants}
+        kept = []
+        for obj in self.out.objects:
+            constant = constants.get(obj.name)
+            if constant is None:
+                kept.append(obj)
+                continue
+            name = self.s.tables["object"][key_of(obj.name)].spelling
+            where = f" at {constant.span}" if constant.span else ""
+            if constant.type == obj.type:
+                self.s.warn(
+                    obj.span,
+                    f"the object '{name}' is the domain's constant '{name}'{where}, of the "
+                    "same type: one object",
+                    "leave it out of the problem's ':objects'",
+                )
+            else:
+                self.s.error(
+                    obj.span,
+                    f"the object '{name}' is declared as a {self.type_spelling(obj.type)}, "
+                    f"but it is the domain's constant '{name}'{where}, a "
+                    f"{self.type_spelling(constant.type)}",
+                    "an object has one type: rename one of them",
+                )
+        return kept
+
+    def type_spelling(self, placeholder: str) -> str:
+        if placeholder == m.ROOT_TYPE:
+            return placeholder
+        key = key_of(placeholder)
+        info = self.s.types.get(key)
+        return info.spelling if info is not None else self.s.implicit[key].spelling
 
     def object_list(self, tree: Tree[Token]) -> list[m.ObjectDecl]:
         out = []
@@ -241,6 +326,7 @@ class Reader(Definitions, Interpreter[Token, None]):
                 )
             conditions = self.read_key(keys, "condition")
             effects = self.read_key(keys, "da_effect_key")
+        effects = list(guarded(effects, [p.name for p in params], _is_object, self.mixed_guard))
         self.define(
             "action",
             name,
@@ -248,6 +334,14 @@ class Reader(Definitions, Interpreter[Token, None]):
             constraints=tuple(constraints),
             conditions=tuple(conditions),
             effects=tuple(effects),
+        )
+
+    def mixed_guard(self, effect: m.Effect) -> None:
+        self.s.error(
+            effect.span,
+            "this delete may hit the atom of an add whose 'when' conditions are at several "
+            "times: 'the add wins' has no chronicle form here",
+            "split the action, or give the add's conditions one time",
         )
 
     def method(self, tree: Tree[Token]) -> None:
@@ -315,6 +409,8 @@ class Reader(Definitions, Interpreter[Token, None]):
             "method": [key_of(x.name) for x in out.methods],
             "object": [key_of(o.name) for o in (*out.constants, *out.objects)],
         }
+        self.second_parents()
+        out.objects = self.own_objects()
         names, spellings = s.assign_names(declared, [c.name for c in out.constants], state_vars)
         s.assign_eithers(names)
         types = [
@@ -348,4 +444,5 @@ class Reader(Definitions, Interpreter[Token, None]):
         model = cast(m.Model, rewrite(m.Model(domain, problem), names))
         if out.names:
             spellings[DEFINE] = dict(out.names)
+        model = narrow_casts(model, s.warn, s.error, Spellings(spellings))
         return replace(model, spellings=spellings)

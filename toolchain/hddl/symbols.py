@@ -66,6 +66,7 @@ class Symbols:
     def __init__(self) -> None:
         self.file = "<string>"
         self.diagnostics: list[Diagnostic] = []
+        self.warnings: list[Diagnostic] = []
         self.tables: dict[str, dict[str, Symbol]] = {}
         self.types: dict[str, TypeInfo] = {}
         self.implicit: dict[str, Symbol] = {}
@@ -89,6 +90,9 @@ class Symbols:
 
     def error(self, span: m.Span | None, message: str, hint: str | None = None) -> None:
         self.diagnostics.append(Diagnostic(span, message, hint))
+
+    def warn(self, span: m.Span | None, message: str, hint: str | None = None) -> None:
+        self.warnings.append(Diagnostic(span, message, hint, "warning"))
 
     # -- symbols -------------------------------------------------------------------
 

@@ -3,6 +3,7 @@ events files, and the jobs on planning files alone (``check``, ``fmt``, ``dump``
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,7 +11,7 @@ from typing import TYPE_CHECKING
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model
-from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source, render_all
 from toolchain.files import write_all_atomic
 from toolchain.mission import Mission
 from toolchain.pipeline.outcome import Outcome, lines
@@ -19,7 +20,9 @@ if TYPE_CHECKING:
     from toolchain.mission.events import Events
 
 ANML_SUFFIXES = (".anml",)
-HDDL_SUFFIXES = (".hddl",)
+HDDL_SUFFIXES = (".hddl", ".pddl")
+"""IPC problem files are often ``*.pddl``: the HDDL reader reads them (PDDL is HDDL
+without hierarchy)."""
 LANGUAGES = ("anml", "hddl")
 
 
@@ -28,7 +31,9 @@ def _language(path: Path) -> str:
         return "anml"
     if path.suffix.lower() in HDDL_SUFFIXES:
         return "hddl"
-    raise fail(f"{path}: unknown file type '{path.suffix}'", "hanml reads .anml and .hddl files")
+    raise fail(
+        f"{path}: unknown file type '{path.suffix}'", "hanml reads .anml, .hddl and .pddl files"
+    )
 
 
 def input_language(paths: Sequence[str | Path], language: str | None = None) -> str:
@@ -104,9 +109,13 @@ def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
     mixed = _mixed_pairs([Path(p) for p in paths])
     if mixed:
         raise HanmlError(mixed)
-    errors = [d for d in check(model) if d.severity == "error"]
+    diagnostics = check(model)
+    errors = [d for d in diagnostics if d.severity == "error"]
     if errors:
         raise HanmlError(errors)
+    warnings = [*model.warnings, *(d for d in diagnostics if d.severity == "warning")]
+    if warnings:  # what the readers accepted, said once, on stderr
+        sys.stderr.write(render_all(warnings) + "\n")
     return model
 
 

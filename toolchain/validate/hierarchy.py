@@ -9,7 +9,7 @@ import difflib
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
 
-from toolchain.chronicles.model import Chronicle, Condition, Expr, Op
+from toolchain.chronicles.model import Chronicle, Condition, Expr, Op, Ref
 from toolchain.chronicles.operators import OPERATORS, OpName
 from toolchain.chronicles.printer import print_interval
 from toolchain.chronicles.scope import Context
@@ -63,7 +63,11 @@ class Hierarchy(Room):
                 "their conditions and effects, and the goals were)"
             )
         init_context = self.table.context(init)
-        self._chronicle(init, init_context, {}, self.origin, self.horizon, roots, "the problem", "")
+        env = self._initial_variables(init, init_context, roots)
+        if env is not None:
+            self._chronicle(
+                init, init_context, env, self.origin, self.horizon, roots, "the problem", ""
+            )
         if roots is not None:
             for action in self.plan.actions:
                 count = self.used.get(action.id, 0)
@@ -90,6 +94,43 @@ class Hierarchy(Room):
         for form, op, reason in self.post:
             if not _compare(self.sched.evaluate(form), op):
                 self.violation("decomposition", f"{reason} does not hold")
+
+    def _initial_variables(
+        self, init: Chronicle, context: Context, roots: Sequence[DecompositionNode] | None
+    ) -> dict[str, Value] | None:
+        """The values of the initial chronicle's variables (HDDL's ``:htn :parameters``):
+        read off the arguments of the first root task that passes each, the others chosen
+        as for a method's local variables. None: no value fits (said as a violation)."""
+        if not init.variables:
+            return {}
+        declared = {v.name: v for v in init.variables}
+        env: dict[str, Value] = {}
+        by_label = {node.label: node for node in roots or ()}
+        for subtask in init.subtasks:
+            node = by_label.get(subtask.label or "")
+            if node is None or len(node.arguments) != len(subtask.args):
+                continue  # the decomposition check says what is missing
+            for arg, text in zip(subtask.args, node.arguments, strict=True):
+                if not isinstance(arg, Ref) or arg.args or arg.name not in declared:
+                    continue
+                value = self.world.parse_value(text, declared[arg.name].type)
+                if value is None:
+                    continue  # the subtask check says it is not the value asked for
+                # the first task that passes it gives its value: one that passes another
+                # is then not the task the problem asks for (the subtask check says so)
+                env.setdefault(arg.name, value)
+        missing = [v for v in init.variables if v.name not in env]
+        if missing:
+            chosen = self.check.locals(init, missing, env, context, "the problem")
+            if chosen is None:
+                self.violation(
+                    "decomposition",
+                    "no value of the problem's variables "
+                    f"({', '.join(v.name for v in missing)}) satisfies its constraints",
+                )
+                return None
+            env.update(chosen)
+        return env
 
     def _schedule_failure(self, failure: Failure) -> None:
         """No times for the tasks satisfy the decomposition (or the goals): say which
