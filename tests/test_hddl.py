@@ -390,7 +390,8 @@ def test_ipc_files_as_they_are(capsys: pytest.CaptureFixture[str]) -> None:
 def test_ipc_tolerances_where_the_meaning_is_not_clear(text: str, message: str | None) -> None:
     if message is None:
         model = parse_text(text, "x.hddl")
-        assert [(t.name, t.parent) for t in model.domain.types][0] == ("a", "b")
+        first = model.domain.types[0]
+        assert (first.name, first.parent) == ("a", "b")
         assert [w.span.column for w in model.warnings if w.span] == [38]  # the "- b"
         return
     assert errors(text).startswith(message)
