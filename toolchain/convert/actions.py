@@ -406,9 +406,7 @@ class Actions(Room):
                     f"its variants are the methods of the task '{result.target.name}'",
                 )
             else:
-                result = Target(
-                    variants[0], len(spec.params) - len(spec.extra), tuple(spec.extra)
-                )
+                result = Target(variants[0], len(spec.params) - len(spec.extra), tuple(spec.extra))
         if user_name is not None:
             self.callables.setdefault(user_name, result)
         return result

@@ -80,8 +80,7 @@ def narrow_casts(model: m.Model, warn: Report, error: Report, names: Spellings) 
                 else:
                     error(
                         arg.span,
-                        f"{what} is passed to {into}: no object is both (a type has one "
-                        "parent)",
+                        f"{what} is passed to {into}: no object is both (a type has one parent)",
                         "pass a variable of that type",
                     )
         if not types:
