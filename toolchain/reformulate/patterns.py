@@ -24,6 +24,7 @@ from toolchain.chronicles.model import (
     Chronicle,
     Condition,
     Constraint,
+    Effect,
     Expr,
     Lit,
     Op,
@@ -95,6 +96,19 @@ def _is_start(condition: Condition) -> bool:
     return condition.interval.is_point and condition.interval.start == Ref("start")
 
 
+def _guard_pair(effect: Effect) -> set[str | None] | None:
+    """The two names of a delete's one guard ``a != b`` — the HDDL reader's "the add wins"
+    (``toolchain/hddl/add_wins.py``): the move from a place to itself leaves the object
+    there. None: another ``when``."""
+    deletes = isinstance(effect.value, Lit) and effect.value.value is False
+    if len(effect.when) != 1 or not deletes:
+        return None
+    expr = effect.when[0].expr
+    if isinstance(expr, Op) and expr.op == "!=":
+        return {bare_name(a) for a in expr.args}
+    return None
+
+
 def move_of(action: Chronicle, analysis: Analysis) -> Move | str:
     """The action as a move, or why it is not one (said in the model's terms)."""
     if action.variables or action.timepoints:
@@ -103,7 +117,7 @@ def move_of(action: Chronicle, analysis: Analysis) -> Move | str:
         return "it does not have the three parameters of a move (object, from, to)"
     names = [p.name for p in action.params]
     effects = action.effects
-    if any(e.forall or e.when or e.op != ":=" for e in effects):
+    if any(e.forall or (e.when and _guard_pair(e) is None) or e.op != ":=" for e in effects):
         return "its effects are not plain assignments"
     relational = False
     obj = src = dst = position = None
@@ -130,6 +144,9 @@ def move_of(action: Chronicle, analysis: Analysis) -> Move | str:
             if o1 is not None and o1 == o2:
                 relational = True
                 obj, position, src, dst = o1, came.target.name, f, t
+    guards = [_guard_pair(e) for e in effects if e.when]
+    if guards and not (relational and guards == [{src, dst}]):
+        return "its effects are not plain assignments"
     if obj is None or position is None or dst not in names:
         return "it does not change one position and nothing else"
     context = analysis.table.context(action)
