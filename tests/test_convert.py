@@ -134,12 +134,28 @@ def action_of(text: str, name: str) -> upm.DurativeAction:
         ("duration > 2 and duration < 7;", "(2, 7)"),
         ("duration >= 2; duration < 7;", "[2, 7)"),
         ("end - start >= 3 and end - start <= 4;", "[3, 4]"),
-        ("", "[0, 0]"),
     ],
 )
 def test_action_durations(statement: str, expected: str) -> None:
     action = action_of(f"action a() {{ {statement} }};", "a")
     assert str(action.duration) == expected
+
+
+def test_an_action_without_a_duration() -> None:
+    """Duration 0 in a temporal model; in a non-temporal one (no action has a duration,
+    docs/model.md) an instantaneous action, and the metric is the plan's length."""
+    temporal = conv(HEADER + "action a() { };\naction b() { duration := 2; };")
+    assert str(temporal.problem.action("a").duration) == "[0, 0]"
+    assert not temporal.instantaneous
+    flat = conv(HEADER + "action a(UAV v, Location t) { [start] loc(v) != t; [end] loc(v) := t; };")
+    assert flat.instantaneous
+    action = flat.problem.action("a")
+    assert isinstance(action, upm.InstantaneousAction)
+    assert [str(p) for p in action.preconditions] == ["(not (loc(v) == t))"]
+    assert [str(e) for e in action.effects] == ["loc(v) := t"]
+    assert [type(m).__name__ for m in flat.problem.quality_metrics] == [
+        "MinimizeSequentialPlanLength"
+    ]
 
 
 def test_action_duration_from_a_constant() -> None:

@@ -24,6 +24,8 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
     lines: list[str] = []
     if title:
         lines += [title, ""]
+    if plan.info.get("sequential"):
+        return _steps(plan, lines)
     width = max((len(v) for v in plan.timelines), default=0)
     mpu = plan.minutes_per_unit
     for vehicle, steps in plan.timelines.items():
@@ -39,6 +41,18 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
     lines += ["", f"makespan {clock(plan.makespan * mpu)}" + (f" ({verdict})" if verdict else "")]
     if plan.info.get("certificate"):
         lines.append(f"why: {plan.info['certificate']}")
+    return "\n".join(lines) + "\n"
+
+
+def _steps(plan: OperatorPlan, lines: list[str]) -> str:
+    """A sequential plan (a non-temporal problem): numbered steps, then its length."""
+    steps = sorted((s for v in plan.timelines.values() for s in v), key=lambda s: s.start)
+    width = len(str(len(steps)))
+    lines += [f"{i:>{width}}. {step.text}" for i, step in enumerate(steps, 1)]
+    if not steps:
+        lines.append("(nothing to do)")
+    verdict = plan.info.get("optimality")
+    lines += ["", f"plan length {len(steps)}" + (f" ({verdict})" if verdict else "")]
     return "\n".join(lines) + "\n"
 
 

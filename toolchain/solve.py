@@ -97,6 +97,8 @@ class SolveResult:
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
     up_plan: Any = field(default=None, repr=False, compare=False)
     """The unified-planning plan behind ``plan`` (for UP's and Aries's own validators)."""
+    sequential: bool = False
+    """A non-temporal problem: ``makespan`` is the plan's length (its number of actions)."""
     crashes: tuple[str, ...] = ()
     """The panics of Aries runs that were started again (:data:`CRASH_RETRIES`)."""
     final_crash: bool = False
@@ -115,7 +117,12 @@ class SolveResult:
     def untimed(self) -> bool:
         """The plan takes no time (makespan 0: every action instantaneous). The search ended
         at it, since no plan is shorter; its length was not minimized."""
-        return self.plan is not None and self.makespan == 0
+        return self.plan is not None and self.makespan == 0 and not self.sequential
+
+    def _measure(self) -> str:
+        if self.sequential:
+            return f"plan length {self.makespan}"
+        return f"makespan {fmt_time(self.makespan)}"
 
     @property
     def message(self) -> str:
@@ -123,10 +130,10 @@ class SolveResult:
         if self.untimed:
             return "untimed plan found (makespan 0: the search ends; plan length not minimized)"
         if self.status == "optimal":
-            return f"optimal{depth} (makespan {fmt_time(self.makespan)})"
+            return f"optimal{depth} ({self._measure()})"
         if self.status == "solved":
             why = "time limit reached" if self.timed_out else "optimality not proven"
-            return f"plan found, {why} (makespan {fmt_time(self.makespan)})"
+            return f"plan found, {why} ({self._measure()})"
         if self.status == "unsolvable":
             return f"no plan exists{depth}" if depth else "no plan exists"
         return f"no plan found within the time limit ({self.elapsed:.1f}s)"
@@ -441,6 +448,7 @@ class _Run:
             timed_out=timed_out,
             improvements=list(self.improvements),
             up_plan=self.best_up,
+            sequential=self.conversion.instantaneous,
             crashes=crashes,
             final_crash=final == "CRASHED",
             engine_status=final,
@@ -535,14 +543,19 @@ _ENGINE_ADVICE = (
 
 
 def lift_plan(up_plan: Any, reverse: ReverseMap) -> Plan:
-    """A UP plan (time-triggered, or hierarchical) in the user's terms."""
+    """A UP plan (time-triggered, sequential, or hierarchical) in the user's terms. The
+    actions of a sequential plan take no time, the ``i``-th at time ``i`` (from 1): its
+    makespan is its length."""
     hierarchical = hasattr(up_plan, "action_plan") and hasattr(up_plan, "decomposition")
     timed = up_plan.action_plan if hierarchical else up_plan
     ids: dict[int, str] = {}
     actions: list[TimedAction] = []
-    entries = sorted(
-        timed.timed_actions, key=lambda e: (Fraction(e[0]), e[1].action.name, str(e[1]))
-    )
+    if hasattr(timed, "timed_actions"):
+        entries = sorted(
+            timed.timed_actions, key=lambda e: (Fraction(e[0]), e[1].action.name, str(e[1]))
+        )
+    else:  # a sequential plan (a non-temporal problem): the i-th action at time i
+        entries = [(Fraction(i), a, Fraction(0)) for i, a in enumerate(timed.actions, 1)]
     for start, instance, duration in entries:
         origin = reverse.action(instance.action.name)
         if origin is not None and origin.hidden:

@@ -429,8 +429,10 @@ class Actions(Room):
         spec: ActionSpec,
         groups: Sequence[Group],
         extra: Sequence[tuple[TimeSpec, FNode]],
-    ) -> upm.DurativeAction:
+    ) -> upm.Action:
         params = OrderedDict((p.name, p.type) for p in spec.params)
+        if self.state.instantaneous:
+            return self._make_instantaneous(name, params, spec, groups, extra)
         action = upm.DurativeAction(name, params, self.env)
         kind, lo, hi = spec.duration
         if kind == "fixed":
@@ -462,14 +464,42 @@ class Actions(Room):
         self.problem.add_action(action)
         return action
 
-    def _record_action(
-        self, action: upm.DurativeAction, spec: ActionSpec, role: ActionRole
-    ) -> None:
+    def _make_instantaneous(
+        self,
+        name: str,
+        params: OrderedDict[str, upm.Type],
+        spec: ActionSpec,
+        groups: Sequence[Group],
+        extra: Sequence[tuple[TimeSpec, FNode]],
+    ) -> upm.InstantaneousAction:
+        """The action of a non-temporal model (:mod:`toolchain.chronicles.temporal`): its
+        conditions (all at its start) are preconditions, its effects (all at its end) are
+        effects."""
+        action = upm.InstantaneousAction(name, params, self.env)
+        conditions = [*spec.conditions, *extra]
+        for group in groups:
+            conditions.extend(group.when)
+            conditions.extend(group.guards)
+        for _, node in conditions:
+            if node != self.em.TRUE():
+                action.add_precondition(node)
+        for group in groups:
+            for eff in group.effects:
+                if eff.kind == "assign":
+                    action.add_effect(eff.fluent, eff.value)
+                elif eff.kind == "increase":
+                    action.add_increase_effect(eff.fluent, eff.value)
+                else:
+                    action.add_decrease_effect(eff.fluent, eff.value)
+        self.problem.add_action(action)
+        return action
+
+    def _record_action(self, action: upm.Action, spec: ActionSpec, role: ActionRole) -> None:
         self.reverse.actions[action.name] = ActionOrigin(
             action.name, spec.chronicle, role, spec.arity, spec.label
         )
 
-    def _wrap_variants(self, spec: ActionSpec, variants: Sequence[upm.DurativeAction]) -> Target:
+    def _wrap_variants(self, spec: ActionSpec, variants: Sequence[upm.Action]) -> Target:
         """A task named after the action, with one method per variant (start/end aligned)."""
         task = Task(spec.base, list(spec.params), self.env)  # the base name is reserved
         self.state.hierarchical_problem.add_task(task)
@@ -480,12 +510,13 @@ class Actions(Room):
             sub = method.add_subtask(
                 UPSubtask(variant, *method.parameters, ident="variant", _env=self.env)
             )
-            method.add_constraint(
-                self.em.Equals(Timing(0, Timepoint(TimepointKind.START)), Timing(0, sub.start))
-            )
-            method.add_constraint(
-                self.em.Equals(Timing(0, Timepoint(TimepointKind.END)), Timing(0, sub.end))
-            )
+            if not self.state.instantaneous:  # one instantaneous subtask: nothing to align
+                method.add_constraint(
+                    self.em.Equals(Timing(0, Timepoint(TimepointKind.START)), Timing(0, sub.start))
+                )
+                method.add_constraint(
+                    self.em.Equals(Timing(0, Timepoint(TimepointKind.END)), Timing(0, sub.end))
+                )
             self.problem.add_method(method)
             self.reverse.methods[method.name] = MethodOrigin(
                 method.name, spec.chronicle, "wrapper", spec.arity

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import unified_planning.model as upm
 from unified_planning.environment import Environment
 from unified_planning.model.htn import HierarchicalProblem
-from unified_planning.model.metrics import MinimizeMakespan
+from unified_planning.model.metrics import MinimizeMakespan, MinimizeSequentialPlanLength
 
 from toolchain.chronicles.model import Model
 from toolchain.convert.actions import Actions
@@ -51,6 +51,9 @@ class Conversion:
     reverse: ReverseMap
     model: Model
     hierarchical: bool
+    instantaneous: bool = False
+    """A non-temporal model: instantaneous actions, plans are sequential
+    (:mod:`toolchain.chronicles.temporal`)."""
     encodings: list[str] = field(default_factory=list)
     """One line per non-native encoding applied, ``'owner': what`` (for ``--explain``)."""
 
@@ -82,11 +85,19 @@ class Converter:
             self.networks.initial,
         ):
             phase()
-        state.problem.add_quality_metric(MinimizeMakespan(state.env))
+        if state.instantaneous:
+            state.problem.add_quality_metric(MinimizeSequentialPlanLength(state.env))
+        else:
+            state.problem.add_quality_metric(MinimizeMakespan(state.env))
         if state.diagnostics:
             raise HanmlError(state.diagnostics)
         return Conversion(
-            state.problem, state.reverse, state.model, state.hierarchical, list(state.encodings)
+            state.problem,
+            state.reverse,
+            state.model,
+            state.hierarchical,
+            state.instantaneous,
+            list(state.encodings),
         )
 
 

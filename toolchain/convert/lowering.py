@@ -25,6 +25,7 @@ from unified_planning.model.timing import Timing
 
 from toolchain.chronicles.model import Chronicle, Expr, Interval, Lit, Model, Param, Ref, StateVar
 from toolchain.chronicles.scope import Context, SymbolTable
+from toolchain.chronicles.temporal import non_temporal
 from toolchain.chronicles.timing import TimeError, TimePoint, timepoint
 from toolchain.convert.expressions import Expressions
 from toolchain.convert.names import Names
@@ -60,6 +61,9 @@ class Lowering:
         self.table = SymbolTable(model)
         domain, problem = model.domain, model.problem
         self.hierarchical = bool(domain.tasks or domain.methods or problem.init.subtasks)
+        self.instantaneous = non_temporal(model, self.table)
+        """An HDDL 1 model (:mod:`toolchain.chronicles.temporal`): instantaneous UP actions,
+        untimed conditions, goals and effects, no metric of time."""
         self.problem: upm.Problem = (
             HierarchicalProblem("hanml", self.env)
             if self.hierarchical

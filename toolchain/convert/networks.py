@@ -341,10 +341,14 @@ class _Network(Room):
                 "bind a variable with a timed condition, e.g. 'variable Location l; "
                 "[start] loc(o) == l;' and use 'l'",
             )
-        if not reads:
+        if self.method is not None and self.state.instantaneous:
+            self.method.add_precondition(node)  # UP writes no constraint of a method
+        elif not reads:
             self.network.add_constraint(node)
         elif self.method is not None:
             self.method.add_precondition(node)
+        elif self.state.instantaneous:
+            self.problem.add_goal(node)  # static: the same at the end
         else:
             problem = self.problem
             problem.add_timed_goal(Timing(0, Timepoint(TimepointKind.GLOBAL_START)), node)

@@ -18,6 +18,7 @@ from dataclasses import replace
 
 from toolchain.chronicles import model as m
 from toolchain.chronicles.scope import Context
+from toolchain.chronicles.temporal import instantaneous
 from toolchain.chronicles.walk import mentions, substitute
 from toolchain.hddl.add_wins import unguarded
 from toolchain.hddl.form import (
@@ -116,19 +117,6 @@ class Lowering(FormulaLowering):
             raise refuse(f"{what}: named timepoints have no HDDL form")
         return self.table.context(chronicle)
 
-    @staticmethod
-    def is_instantaneous(action: m.Chronicle, context: Context) -> bool:
-        if any(mentions(c.expr, context, TIME) for c in action.constraints):
-            return False
-        if any(c.interval != AT_START for c in action.conditions):
-            return False
-        for effect in action.effects:
-            if effect.interval != AT_END:
-                return False
-            if any(w.interval != AT_START for w in effect.when):
-                return False
-        return True
-
     def action(self, action: m.Chronicle) -> Action:
         what = f"action '{action.name}'"
         context = self.chronicle_context(action, what)
@@ -137,7 +125,7 @@ class Lowering(FormulaLowering):
         action = self.add_wins(action, what)
         name = self.names.name("action", action.name)
         params = self.params(action.params, what)
-        if self.is_instantaneous(action, context):
+        if instantaneous(action, self.table):
             conditions = [self.gd(c.expr, context, what) for c in action.constraints]
             conditions += [self.gd(c.expr, context, what) for c in action.conditions]
             effects = self.effect_items(action, context, what, durative=False)

@@ -198,6 +198,8 @@ def plan(
     if mission is not None:
         info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
     info["validated"] = validation.valid
+    if result.sequential:
+        info["sequential"] = True  # a non-temporal problem: the i-th action at time i
     operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)
     return PlanJob(title, result, plan_, operator, checked, validation, optimization, own)
 
