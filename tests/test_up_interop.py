@@ -111,7 +111,8 @@ def _up_contents(problem: Any) -> dict[str, list[str]]:
     networks, the initial facts and goals (printed), the kind of every action."""
     contents = _contents(problem)
     del contents["name"], contents["types"]  # the writer names the problem; see below
-    contents["types"] = sorted(t.name for t in problem.user_types)
+    # the writer renames a type named as a PDDL keyword ('object' → 'object_')
+    contents["types"] = sorted(t.name.removesuffix("_") for t in problem.user_types)
     contents["initial facts"] = sorted(  # PDDL writes the true ones (and numbers)
         f"{k} = {v}" for k, v in problem.explicit_initial_values.items() if not v.is_false()
     )
