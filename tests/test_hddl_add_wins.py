@@ -195,13 +195,13 @@ def test_the_validator_lets_the_add_win() -> None:
 def test_in_the_chronicle_model_the_same_plan_is_a_conflict() -> None:
     """The same domain in ANML without the guard: its two effects meet (a conflict)."""
     model = parse_anml(
-        "type Level;\ntype Shaker;\nfluent boolean contains(Shaker s, Level l);\n"
+        "type Level;\ntype Shaker;\nfluent boolean filled(Shaker s, Level l);\n"
         "constant boolean next(Level a, Level b);\n"
         "action pour(Shaker s, Level a, Level b) {\n"
-        "    [start] contains(s, a);\n    next(a, b);\n"
-        "    [end] contains(s, a) := false;\n    [end] contains(s, b) := true;\n};\n"
+        "    [start] filled(s, a);\n    next(a, b);\n"
+        "    [end] filled(s, a) := false;\n    [end] filled(s, b) := true;\n};\n"
         "instance Level level1;\ninstance Shaker shaker1;\nnext(level1, level1) := true;\n"
-        "[start] contains(shaker1, level1) := true;\n"
+        "[start] filled(shaker1, level1) := true;\n"
     )
     kinds = {v.kind for v in validate(model, _plan("pour shaker1 level1 level1"))}
     assert kinds == {"conflict"}
