@@ -18,6 +18,7 @@ from toolchain.mission import Mission, load_mission
 from toolchain.plan import Plan
 from toolchain.simplify import OperatorPlan
 from toolchain.solve import EXIT_CRASH, EXIT_TIMEOUT, EXIT_UNSOLVABLE
+from toolchain.validate.minimal import removable
 
 STEPS = ROOT / "problems" / "cohoma"
 runner = CliRunner()
@@ -119,13 +120,22 @@ def test_reference_steps_give_the_papers_plans(
     check_against_mission(mission, job.plan)
     secures = [a for a in job.plan.actions if a.name.startswith("secure_")]
     first_walk = min(a.start for a in job.plan.actions if a.name == "walk")
-    # Aries optimizes the makespan only: a robot with time to spare may also secure a trap
-    # nobody needs (or secure one twice), which costs nothing. What the story needs:
+    # no wasted step (docs/plan.md): nothing removable, each obstacle secured and each
+    # edge explored (per mode) at most once
+    assert job.model is not None
+    assert removable(job.model, job.plan) == [], [r.describe() for r in job.removed]
+    assert len({s.arguments[1] for s in secures}) == len(secures), secures
+    explorations = [
+        (a.name, frozenset(a.arguments[1:]))
+        for a in job.plan.actions
+        if a.name.startswith("explore_")
+    ]
+    assert len(set(explorations)) == len(explorations), explorations
     if step == "step3":  # the trap at L2 is secured before the humans set off via L2, L7
-        needed = [s for s in secures if s.arguments[1:] == ("o2", "L2")]
-        assert needed and min(s.end for s in needed) <= first_walk
-    else:  # no securing is needed: none ends before the humans are on their way
-        assert all(s.end > first_walk for s in secures), secures
+        assert [s.arguments[1:] for s in secures] == [("o2", "L2")]
+        assert secures[0].end <= first_walk
+    else:  # no securing is needed
+        assert secures == []
 
 
 @pytest.mark.aries

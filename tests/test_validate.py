@@ -374,7 +374,7 @@ def test_ipc_names_match_ignoring_case(tmp_path: Path) -> None:
     result = runner.invoke(app, ["validate", *files, str(lower)])
     assert result.exit_code == 0, result.output
     assert "note: names matched ignoring case: a as A, b as B" in result.output
-    assert result.output.endswith("valid: 2 actions, makespan 05:30\n")
+    assert result.output.endswith("valid: 2 actions, makespan 05:30, minimal\n")
 
 
 def test_the_json_document_and_its_operator_view() -> None:
@@ -405,7 +405,7 @@ def test_the_json_document_and_its_operator_view() -> None:
 def test_hanml_validate_on_planning_files(tmp_path: Path) -> None:
     files = [str(HERE / "hierarchy.anml"), str(HERE / "hierarchy_problem.anml")]
     good = runner.invoke(app, ["validate", *files, str(HERE / "hierarchy_plan.json")])
-    assert good.exit_code == 0 and good.output == "valid: 6 actions, makespan 16:18\n"
+    assert good.exit_code == 0 and good.output == "valid: 6 actions, makespan 16:18, minimal\n"
     data = json.loads((HERE / "hierarchy_plan.json").read_text(encoding="utf-8"))
     data["plan"]["actions"][2]["start"], data["plan"]["actions"][2]["end"] = 6.5, 7.5
     edited = tmp_path / "edited.json"

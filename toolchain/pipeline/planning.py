@@ -14,7 +14,7 @@ from toolchain.diagnostics import Diagnostic, HanmlError, NotExpressible
 from toolchain.mission import Mission
 from toolchain.pipeline.outcome import Outcome, lines
 from toolchain.pipeline.sources import load, load_mission
-from toolchain.plan import Plan
+from toolchain.plan import Plan, fmt_time
 from toolchain.simplify import OperatorPlan
 from toolchain.validate import EXIT_INVALID_PLAN
 
@@ -24,6 +24,7 @@ if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.render.cohoma import ModelName
     from toolchain.solve import SolveResult
     from toolchain.validate import Report, Violation
+    from toolchain.validate.minimal import Removal
 
 PLAN_FORMATS = ("text", "json", "raw", "ipc")
 
@@ -48,6 +49,8 @@ class PlanJob:
     """With ``--optimize``: the verdict on the planner's plan in the optimized model."""
     route: RouteRun | None = None
     """The route model's routes, bounds and verdict (toolchain.pipeline.routing)."""
+    removed: tuple[Removal, ...] = ()
+    """What was removed from the planner's plan to make it minimal (``plan`` is the rest)."""
 
     @property
     def violations(self) -> tuple[Violation, ...]:
@@ -156,6 +159,7 @@ def plan(
     from toolchain.simplify import simplify
     from toolchain.solve import DEFAULT_TIMEOUT, solve
     from toolchain.validate import check_plan
+    from toolchain.validate.minimal import minimize
 
     started = time.monotonic() if started is None else started
     if model == "route" and _mission_input(inputs):
@@ -193,6 +197,11 @@ def plan(
         own = check_plan(target, result.plan, minutes_per_unit=mpu)
         plan_ = optimization.map_back(result.plan)
     validation = check_plan(checked, plan_, minutes_per_unit=mpu)
+    removed: tuple[Removal, ...] = ()
+    if validation.valid and mission is not None:  # no wasted step: what can go goes
+        plan_, removed = minimize(checked, plan_, minutes_per_unit=mpu)
+        if removed:
+            validation = check_plan(checked, plan_, minutes_per_unit=mpu)
     verdict = _verdict(result) + (" of the optimized model" if optimization is not None else "")
     info: dict[str, object] = {"status": result.status, "optimality": verdict}
     if mission is not None:
@@ -201,7 +210,9 @@ def plan(
     if result.sequential:
         info["sequential"] = True  # a non-temporal problem: the i-th action at time i
     operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)
-    return PlanJob(title, result, plan_, operator, checked, validation, optimization, own)
+    return PlanJob(
+        title, result, plan_, operator, checked, validation, optimization, own, removed=removed
+    )
 
 
 def _mission_input(inputs: Sequence[str | Path]) -> bool:
@@ -252,10 +263,25 @@ def plan_text(job: PlanJob, output_format: str = "text") -> str:
     if output_format == "json":
         return document.json_text(job.operator, job.plan)
     if output_format == "raw":
-        return present.raw_text(job.plan)
+        return present.raw_text(job.plan) + _removed_text(job)
     if output_format == "text":
         return present.text(job.operator, f"Plan for {job.title}")
     raise HanmlError(f"unknown format {output_format!r} ({', '.join(PLAN_FORMATS)})")
+
+
+def _removed_text(job: PlanJob) -> str:
+    """``--raw``: what the planner's plan had that was removed (docs/plan.md, "No wasted
+    step")."""
+    if not job.removed:
+        return ""
+    out = ["removed (not needed: the plan stays valid with the same makespan without them):"]
+    for removal in job.removed:
+        for action in sorted(removal.actions, key=lambda a: (a.start, a.id)):
+            span = f"[{fmt_time(action.duration)}]"
+            out.append(f"  {float(action.start):8.2f}  {action.id}: {action.call}  {span}")
+        if removal.node is not None:
+            out.append(f"  with the step {removal.node}, which {removal.kept} replaces")
+    return lines(*out)
 
 
 def plan_output(job: PlanJob, output_format: str = "text") -> Outcome:
@@ -303,6 +329,9 @@ class ValidationJob:
     plan: Plan
     report: Report
     minutes_per_unit: Fraction
+    removable: tuple[Removal, ...] = ()
+    """For a valid plan: the parts that could go, the plan staying valid with no greater
+    makespan (empty: the plan is minimal; docs/plan.md, "No wasted step")."""
 
 
 def validate_plan(
@@ -313,6 +342,7 @@ def validate_plan(
     planning files. The rules are in docs/validate.md."""
     from toolchain.document import read_plan
     from toolchain.validate import Violation, check_plan
+    from toolchain.validate.minimal import removable
 
     document = read_plan(plan_path)
     chosen = model or document.model or "optimized"
@@ -331,7 +361,8 @@ def validate_plan(
     report = replace(
         report, violations=problems + report.violations, notes=tuple(notes) + report.notes
     )
-    return ValidationJob(title, plan_, report, unit)
+    spare = tuple(removable(checked, plan_, minutes_per_unit=unit)) if report.valid else ()
+    return ValidationJob(title, plan_, report, unit, spare)
 
 
 def validate(
@@ -348,7 +379,18 @@ def validate(
     if report.valid:
         count = report.actions
         makespan = minutes(report.makespan * job.minutes_per_unit)
-        out.append(f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}")
+        verdict = f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}"
+        if not job.removable:
+            out.append(f"{verdict}, minimal")
+            return Outcome(lines(*out))
+        spare = len(job.removable)
+        out.append(
+            f"{verdict}, not minimal: {spare} part{'s' if spare != 1 else ''} can be removed, "
+            "the plan staying valid with no greater makespan:"
+        )
+        out += [f"  - {r.describe(job.minutes_per_unit)}" for r in job.removable[:10]]
+        if spare > 10:
+            out.append(f"  ... and {spare - 10} more")
         return Outcome(lines(*out))
     violations = report.violations
     shown = violations if show_all or len(violations) <= 12 else violations[:10]

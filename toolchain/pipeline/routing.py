@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from toolchain.routes.choose import Choice
     from toolchain.solve import SolveResult
     from toolchain.validate import Report
+    from toolchain.validate.minimal import Removal
 
 ROUTE = "route"
 """The route model's name (``--model route``)."""
@@ -139,6 +140,15 @@ def route_job(
     )
     mpu = mission.units.time
     verdict = run.verdict
+    plan, validation = run.plan, run.validation
+    removed: tuple[Removal, ...] = ()
+    if validation.valid:  # no wasted step (docs/plan.md): what can go goes
+        from toolchain.validate import check_plan
+        from toolchain.validate.minimal import minimize
+
+        plan, removed = minimize(run.model, run.plan, minutes_per_unit=mpu)
+        if removed:
+            validation = check_plan(run.model, plan, minutes_per_unit=mpu)
     info: dict[str, object] = {
         "status": "optimal" if verdict.kind == "optimal" else "solved",
         "optimality": verdict.words(mpu),
@@ -147,12 +157,14 @@ def route_job(
         "certificate": verdict.certificate,
         "routes": verdict.routes,
         "model": ROUTE,
-        "validated": run.validation.valid,
+        "validated": validation.valid,
     }
     vehicles = [v.name for v in mission.vehicles]
-    operator = simplify(run.plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
+    operator = simplify(plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
     title = f"{mission.name}, {ROUTE} model"
-    return PlanJob(title, run.result, run.plan, operator, run.model, run.validation, route=run)
+    return PlanJob(
+        title, run.result, plan, operator, run.model, validation, route=run, removed=removed
+    )
 
 
 def plan_route(
