@@ -27,6 +27,9 @@ if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.validate.minimal import Removal
 
 PLAN_FORMATS = ("text", "json", "raw", "ipc")
+MINIMAL_CHECK_LIMIT = 40
+"""``validate`` on planning files checks minimality up to this many actions (each removal
+is a full validation; missions are always checked)."""
 
 
 @dataclass(frozen=True)
@@ -332,6 +335,7 @@ class ValidationJob:
     removable: tuple[Removal, ...] = ()
     """For a valid plan: the parts that could go, the plan staying valid with no greater
     makespan (empty: the plan is minimal; docs/plan.md, "No wasted step")."""
+    minimality_checked: bool = False
 
 
 def validate_plan(
@@ -361,8 +365,19 @@ def validate_plan(
     report = replace(
         report, violations=problems + report.violations, notes=tuple(notes) + report.notes
     )
-    spare = tuple(removable(checked, plan_, minutes_per_unit=unit)) if report.valid else ()
-    return ValidationJob(title, plan_, report, unit, spare)
+    spare: tuple[Removal, ...] = ()
+    minimality = mission is not None or len(plan_.actions) <= MINIMAL_CHECK_LIMIT
+    if report.valid and minimality:
+        spare = tuple(removable(checked, plan_, minutes_per_unit=unit))
+    elif report.valid:
+        report = replace(
+            report,
+            notes=(
+                *report.notes,
+                f"minimality not checked: the plan has more than {MINIMAL_CHECK_LIMIT} actions",
+            ),
+        )
+    return ValidationJob(title, plan_, report, unit, spare, report.valid and minimality)
 
 
 def validate(
@@ -381,7 +396,7 @@ def validate(
         makespan = minutes(report.makespan * job.minutes_per_unit)
         verdict = f"valid: {count} action{'s' if count != 1 else ''}, makespan {makespan}"
         if not job.removable:
-            out.append(f"{verdict}, minimal")
+            out.append(f"{verdict}, minimal" if job.minimality_checked else verdict)
             return Outcome(lines(*out))
         spare = len(job.removable)
         out.append(
