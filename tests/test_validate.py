@@ -537,7 +537,9 @@ def test_edit_a_walk_moved_before_its_exploration(
     assert result.exit_code == 1
     start = present.clock(Fraction(str(max(0, explored - 2))))
     assert f"walk({', '.join(walk['args'])}) at {start}–" in result.output
-    assert "but it only holds after" in result.output
+    # the exploration marks its edge by a transition (the exploration lock): the edge is
+    # not explored yet, it is being explored
+    assert "is changing at" in result.output and "changes it over" in result.output
 
 
 @pytest.mark.aries
