@@ -75,18 +75,6 @@ def test_fmt_prints_canonical_text_and_check_flags_changes(write_file) -> None: 
     assert check.exit_code == 0, check.output
 
 
-def test_fmt_write_keeps_comments_unless_forced(write_file) -> None:  # type: ignore[no-untyped-def]
-    text = "// my notes\ntype   L;\n"
-    path = write_file("c.anml", text)
-    result = runner.invoke(app, ["fmt", "--write", str(path)])
-    assert result.exit_code == 1
-    assert "formatting would drop its comments" in result.output
-    assert path.read_text() == text
-    result = runner.invoke(app, ["fmt", "--write", "--force", str(path)])
-    assert result.exit_code == 0
-    assert path.read_text() == "type L;\n"
-
-
 def test_dump_prints_the_papers_chronicles() -> None:
     result = runner.invoke(app, ["dump", *map(str, NATURAL)])
     assert result.exit_code == 0, result.output

@@ -198,11 +198,11 @@ def test_check_dump_and_fmt(calls: Calls) -> None:
     assert only(calls, "load") == (([Path("a.anml"), Path("b.anml")],), {})
     result = runner.invoke(app, ["dump", "a.anml"])
     assert (result.exit_code, result.stdout) == (0, "chronicles\n")
-    result = runner.invoke(app, ["fmt", "a.anml", "--write", "--force"])
+    result = runner.invoke(app, ["fmt", "a.anml", "--write"])
     assert (result.exit_code, result.stdout) == (0, "formatted\n")
     assert only(calls, "fmt") == (
         ([Path("a.anml")],),
-        {"check": False, "write": True, "force": True},
+        {"check": False, "write": True, "diff": False},
     )
 
 

@@ -133,15 +133,16 @@ def test_problem_files_are_read_after_their_domain(tmp_path: Path) -> None:
     assert [o.name for o in parse_files([problem]).objects] == ["t"]
 
 
-def test_fmt_refuses_a_fape_file_instead_of_translating_it(tmp_path: Path) -> None:
+def test_fmt_keeps_a_fape_file_in_fapes_dialect(tmp_path: Path) -> None:
+    """fmt lays out the file's own tokens (toolchain/anml/layout.py): nothing is translated."""
     path = tmp_path / "x.dom.anml"
     path.write_text(DOMAIN)
-    with pytest.raises(HanmlError) as info:
-        pipeline.fmt([path], write=True)
-    (diagnostic,) = info.value.diagnostics
-    assert "FAPE's dialect ('with')" in diagnostic.message
-    assert diagnostic.span is not None and diagnostic.span.line == 2
-    assert path.read_text() == DOMAIN
+    pipeline.fmt([path], write=True)
+    formatted = path.read_text()
+    assert "with" in formatted and pipeline.fmt([path], check=True).code == 0
+    original = tmp_path / "y.dom.anml"
+    original.write_text(DOMAIN)
+    assert pipeline.dump(pipeline.parse([path])) == pipeline.dump(pipeline.parse([original]))
 
 
 # ------------------------------------------------------------------- the corpus

@@ -111,7 +111,7 @@ def read_only(tmp_path: Path) -> Callable[..., subprocess.CompletedProcess[str]]
     locked = tmp_path / "ro"
     locked.mkdir()
     (locked / "existing.toml").write_text("# mine\n")
-    (locked / "model.anml").write_text("type T;\ninstance T a;\n")
+    (locked / "model.anml").write_text("type  T;\ninstance T a;\n")  # fmt would change it
     locked.chmod(0o555)
 
     def run(*args: str) -> subprocess.CompletedProcess[str]:

@@ -194,16 +194,14 @@ def check(files: Files) -> None:
 def fmt(
     files: Files,
     check_only: Annotated[
-        bool, typer.Option("--check", help="Only report files that are not canonical.")
+        bool, typer.Option("--check", help="Only report files that would change (exit 1).")
     ] = False,
+    diff: Annotated[bool, typer.Option("--diff", help="Print what would change.")] = False,
     write: Annotated[bool, typer.Option("--write", help="Rewrite the files in place.")] = False,
-    force: Annotated[
-        bool,
-        typer.Option("--force", help="With --write: also rewrite files with comments."),
-    ] = False,
 ) -> None:
-    """Print FILES in canonical form (or check, or rewrite them)."""
-    _emit(pipeline.fmt(files, check=check_only, write=write, force=force))
+    """Lay FILES out again, keeping every comment and the order of everything: print them
+    (or check, show the diff, or rewrite them)."""
+    _emit(pipeline.fmt(files, check=check_only, write=write, diff=diff))
 
 
 @app.command(cls=_Command)

@@ -152,11 +152,25 @@ class Formatted:
     def changed(self) -> bool:
         return self.original != self.formatted
 
+    def diff(self) -> str:
+        """The change as a unified diff (empty when there is none)."""
+        import difflib
+
+        name = str(self.path)
+        return "".join(
+            difflib.unified_diff(
+                self.original.splitlines(keepends=True),
+                self.formatted.splitlines(keepends=True),
+                name,
+                f"{name} (formatted)",
+            )
+        )
+
 
 def format_file(path: str | Path) -> Formatted:
-    """The canonical form of one file (parsed alone: a domain, a problem, or both)."""
-    from toolchain.anml.parser import fape_construct, parse_text
-    from toolchain.anml.writer import write
+    """One file laid out again, its comments and the order of its declarations and statements
+    kept (:mod:`toolchain.anml.layout`); read alone, so a domain or a problem file."""
+    from toolchain.anml.layout import format_text
 
     file = Path(path)
     if _language(file) == "hddl":
@@ -165,52 +179,26 @@ def format_file(path: str | Path) -> Formatted:
             "hanml convert FILE... --to hddl writes canonical HDDL",
         )
     text = read_source(file)
-    fape = fape_construct(text, str(file))
-    if fape is not None:  # formatting would translate it to hanml's dialect
-        raise HanmlError(
-            [
-                Diagnostic(
-                    fape[1],
-                    f"hanml fmt formats hanml's ANML: this file is in FAPE's dialect ('{fape[0]}')",
-                    "hanml convert FILE... --to anml -o DIR translates it",
-                )
-            ]
-        )
-    return Formatted(file, text, write(parse_text(text, str(file))))
-
-
-def has_comments(text: str) -> bool:
-    from toolchain.anml.parser import _skip_comments
-
-    return _skip_comments(text) != text
+    return Formatted(file, text, format_text(text, str(file)))
 
 
 def fmt(
-    paths: Sequence[str | Path], *, check: bool = False, write: bool = False, force: bool = False
+    paths: Sequence[str | Path], *, check: bool = False, write: bool = False, diff: bool = False
 ) -> Outcome:
-    """``hanml fmt``: print the canonical text; or ``check`` (exit 1 when a file would
-    change); or ``write`` the changed files in place, all or none, refusing a file whose
-    comments formatting would drop unless ``force``."""
+    """``hanml fmt``: print the formatted text; or ``diff`` (what would change); or ``check``
+    (exit 1 when a file would change); or ``write`` the changed files in place, all or none
+    (every file is formatted before the first is replaced, each replaced atomically)."""
     results = [format_file(p) for p in paths]
     changed = [r for r in results if r.changed]
     if check:
         if changed:
             return Outcome(err=lines(*(f"would reformat {r.path}" for r in changed)), code=1)
         count = len(results)
-        return Outcome(out=lines(f"{count} file{'s' if count != 1 else ''} already canonical"))
+        return Outcome(out=lines(f"{count} file{'s' if count != 1 else ''} already formatted"))
+    if diff:
+        return Outcome(out="".join(r.diff() for r in changed))
     if not write:
         return Outcome(out="".join(r.formatted for r in results))
-    refused = [r for r in changed if has_comments(r.original)]
-    if refused and not force:
-        hint = "pass --force to rewrite anyway, or keep them with 'hanml fmt FILE'"
-        raise HanmlError(
-            Diagnostic(
-                None,
-                f"{r.path}: not rewritten: formatting would drop its comments",
-                hint if r is refused[-1] else None,
-            )
-            for r in refused
-        )
     write_all_atomic({r.path: r.formatted for r in changed})
     return Outcome(err=lines(*(f"reformatted {r.path}" for r in changed)))
 
