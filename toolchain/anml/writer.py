@@ -3,8 +3,8 @@
 ``parse_text(write(m)) == m`` for every model the parser can produce from one file,
 and ``write(parse_text(write(m))) == write(m)``: the output is the canonical form that
 ``render`` and ``convert`` write (``hanml fmt`` keeps a file's own order and comments, and
-leaves this form as it is: :mod:`.layout`). A model read from a domain file and a problem file together
-(``parse_files``) is written back as two files: ``write_domain(m.domain)`` and
+leaves this form as it is: :mod:`.layout`). A model read from a domain file and a problem
+file together (``parse_files``) is written back as two files: ``write_domain(m.domain)`` and
 ``write_problem(m.problem)``; in one file, every ``instance`` of a file that declares
 tasks or chronicles belongs to the domain, so the problem's objects would move there.
 
