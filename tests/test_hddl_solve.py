@@ -128,11 +128,6 @@ def test_hddl_errors_are_positioned_and_exit_1() -> None:
     assert "Traceback" not in result.output
 
 
-def test_fmt_refuses_hddl() -> None:
-    result = runner.invoke(app, ["fmt", str(HDDL / "names.hddl")])
-    assert result.exit_code == 1 and "formats ANML files, not HDDL" in result.output
-
-
 # ------------------------------------------------------------------------ convert
 
 

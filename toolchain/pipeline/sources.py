@@ -168,16 +168,14 @@ class Formatted:
 
 
 def format_file(path: str | Path) -> Formatted:
-    """One file laid out again, its comments and the order of its declarations and statements
-    kept (:mod:`toolchain.anml.layout`); read alone, so a domain or a problem file."""
-    from toolchain.anml.layout import format_text
-
+    """One file laid out again, its comments and the order of everything in it kept
+    (:mod:`toolchain.anml.layout`, :mod:`toolchain.hddl.layout`); read alone, so a domain
+    or a problem file."""
     file = Path(path)
     if _language(file) == "hddl":
-        raise fail(
-            f"{file}: hanml fmt formats ANML files, not HDDL",
-            "hanml convert FILE... --to hddl writes canonical HDDL",
-        )
+        from toolchain.hddl.layout import format_text
+    else:
+        from toolchain.anml.layout import format_text
     text = read_source(file)
     return Formatted(file, text, format_text(text, str(file)))
 
