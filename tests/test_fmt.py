@@ -227,11 +227,11 @@ def test_fmt_write_goes_through_the_atomic_writer(
 # ------------------------------------------------------------- every file there is
 
 
-def _format_tree(files: list[Path], tmp_path: Path) -> dict[Path, str]:
-    """Copy ``files``, ``fmt --write`` the copies, and check each against its original:
-    the same comments, the same model, a fixpoint. Returns what each file that reads
-    became. A file that does not read is refused by fmt with the parser's own error, as
-    ``check`` refuses it, and left as it is."""
+def _format_tree(files: list[Path], tmp_path: Path, *, alone: bool = True) -> dict[Path, Path]:
+    """Copy ``files``, ``fmt --write`` the copies, and check each against its original: the
+    same comments, a fixpoint, and (``alone``: each file read by itself) the same model.
+    Returns the copy of each file that reads. A file that does not read is refused by fmt
+    with the parser's own error, as ``check`` refuses it, and left as it is."""
     copies: dict[Path, Path] = {}
     for index, source in enumerate(files):
         copy = tmp_path / f"{index}_{source.name}"
@@ -242,27 +242,24 @@ def _format_tree(files: list[Path], tmp_path: Path) -> dict[Path, str]:
             with pytest.raises(HanmlError) as checked:
                 parse_text(source.read_text(encoding="utf-8"), str(copy))
             assert str(refused) == str(checked.value)
+            assert copy.read_bytes() == source.read_bytes()
             continue
-        copies[copy] = source
-    assert pipeline.fmt(list(copies), check=True).code == 0  # a fixpoint
-    out: dict[Path, str] = {}
-    for copy, source in copies.items():
+        copies[source] = copy
+    assert pipeline.fmt(list(copies.values()), check=True).code == 0  # a fixpoint
+    for source, copy in copies.items():
         original, formatted = source.read_text(encoding="utf-8"), copy.read_text(encoding="utf-8")
         assert comments(formatted) == comments(original), source
-        assert _meaning(formatted) == _meaning(original), source
-        out[source] = formatted
-    for copy in tmp_path.iterdir():  # the refused ones, untouched
-        if copy not in copies:
-            assert copy.read_bytes() == files[int(copy.name.split("_")[0])].read_bytes()
-    return out
+        if alone:
+            assert _meaning([copy]) == _meaning([source]), source
+    return copies
 
 
-def _meaning(text: str) -> str:
-    """The canonical text of the file's model, or the reason it has none (read alone)."""
+def _meaning(files: list[Path]) -> str:
+    """The files' model read together, in the paper's layout (or that they have none)."""
     try:
-        return write(parse_text(text))
-    except HanmlError as error:
-        return f"error: {error}"
+        return pipeline.dump(pipeline.parse(files))
+    except (HanmlError, ValueError):
+        return "no model"
 
 
 def _project_files(pattern: str) -> list[Path]:
@@ -274,12 +271,12 @@ def _project_files(pattern: str) -> list[Path]:
 
 def test_every_anml_file_of_the_project(tmp_path: Path) -> None:
     files = _project_files("*.anml")
-    formatted = _format_tree(files, tmp_path)
-    assert len(formatted) == len(files) >= 20
+    copies = _format_tree(files, tmp_path)
+    assert len(copies) == len(files) >= 20
     rendered = [f for f in files if f.parent.parent.name in ("domains", "problems")]
     assert len(rendered) >= 8
     for path in rendered:  # canonical text (the templates') is left as it is
-        assert formatted[path] == path.read_text(encoding="utf-8"), path
+        assert copies[path].read_text(encoding="utf-8") == path.read_text(encoding="utf-8"), path
 
 
 def test_every_file_of_up_anml_tests(tmp_path: Path) -> None:
@@ -288,6 +285,12 @@ def test_every_file_of_up_anml_tests(tmp_path: Path) -> None:
 
 
 def test_every_fape_file_formats_or_is_refused_as_check_refuses_it(tmp_path: Path) -> None:
+    """FAPE's files, read as FAPE reads them: a domain, then each of its problems."""
     files = sorted(corpus("fape-hier").rglob("*.anml"))
     assert len(files) == 97
-    _format_tree(files, tmp_path)
+    copies = _format_tree(files, tmp_path, alone=False)
+    for domain in (f for f in files if f.name.endswith(".dom.anml")):
+        for problem in sorted(domain.parent.glob("*.pb.anml")):
+            if domain in copies and problem in copies:
+                pair = [domain, problem]
+                assert _meaning([copies[f] for f in pair]) == _meaning(pair), pair
