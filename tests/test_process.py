@@ -116,7 +116,16 @@ def test_no_solver_outlives_hanml(sig: signal.Signals, code: int, watch: str) ->
 
 
 @pytest.mark.aries
+def _wall(args: list[str]) -> tuple[subprocess.CompletedProcess[str], float]:
+    started = time.monotonic()
+    result = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, check=False)
+    return result, time.monotonic() - started
+
+
 def test_the_time_limit_counts_from_the_command_and_is_kept() -> None:
+    # what the promise leaves out: the interpreter's start, hanml's imports and exit,
+    # measured here, now, by a command that does the same without solving
+    _, baseline = _wall([*HANML, "check", str(UNREACHABLE)])
     started = time.monotonic()
     result = subprocess.run(
         [*HANML, "plan", str(UNREACHABLE), "--mode", "first", "--timeout", "3", "-q"],
@@ -128,8 +137,8 @@ def test_the_time_limit_counts_from_the_command_and_is_kept() -> None:
     elapsed = time.monotonic() - started
     assert result.returncode == 5, result.stderr
     assert "no plan found within the time limit" in result.stderr
-    # the promise: the limit, the kill grace, and interpreter start and exit (generous)
-    assert elapsed < 3 + solving.KILL_GRACE + 3
+    # the promise: the limit and the kill grace, plus what it leaves out (twice, for noise)
+    assert elapsed < 3 + solving.KILL_GRACE + 1 + 2 * baseline, (elapsed, baseline)
 
 
 @pytest.mark.aries
