@@ -207,3 +207,19 @@ def test_fape_problems_plan_with_valid_plans(name: str) -> None:
 @pytest.mark.parametrize("name", SLOW_SAMPLE)
 def test_more_fape_problems_plan_with_valid_plans(name: str) -> None:
     _plan(name)
+
+
+def test_a_read_fape_hierarchy_is_marked_inexact() -> None:
+    assert _model().inexact is not None
+    assert parse_text("type L;\nvariable L here;\n", "plain.anml").inexact is None
+
+
+@pytest.mark.aries
+def test_no_plan_for_fapes_files_is_no_proof() -> None:
+    # tms p01: FAPE's integer time fits bakeStructure's 18 units into a fire of 20 with '<'
+    # on both sides; with Aries's finer separation of events the encoding has no plan
+    path = corpus("fape-hier") / "tms-hier" / "tmshier.p01.pb.anml"
+    with pytest.raises(HanmlError) as error:
+        pipeline.plan([path], mode="first", timeout=60)
+    assert error.value.exit_code == 4
+    assert "no proof" in str(error.value) and "no plan exists" not in str(error.value)

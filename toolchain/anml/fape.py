@@ -660,4 +660,11 @@ def lower(model: m.Model, parts: FapeParts, error: Report) -> m.Model:
         model, parts = _Fields(model, parts, error).run()
     if not parts.hierarchical:
         return model
-    return _Hierarchy(model, parts, error).run()
+    return replace(_Hierarchy(model, parts, error).run(), inexact=INEXACT)
+
+
+INEXACT = (
+    "hanml's encoding of FAPE's dialect is stricter than FAPE (its integer time, where '<' "
+    "is one unit; free insertion through a task: docs/anml.md), so FAPE may find a plan"
+)
+"""Why a "no plan" of a model read from FAPE's hierarchy proves nothing of the files."""

@@ -406,6 +406,9 @@ class Model:
     warnings: tuple[Diagnostic, ...] = field(default=(), compare=False, hash=False, repr=False)
     """What a front end accepted but the user should know (an IPC file's redundant type
     parent, a narrowed variable...): positioned warnings, never part of equality."""
+    inexact: str | None = field(default=None, compare=False, hash=False, repr=False)
+    """Why a plan of the source may have no counterpart here (FAPE's dialect, read into a
+    stricter encoding): then "no plan" from the planner is no proof that none exists."""
 
     @property
     def objects(self) -> tuple[ObjectDecl, ...]:

@@ -160,7 +160,7 @@ def plan(
     import time
 
     from toolchain.simplify import simplify
-    from toolchain.solve import DEFAULT_TIMEOUT, solve
+    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
     from toolchain.validate import check_plan
     from toolchain.validate.minimal import minimize
 
@@ -191,7 +191,13 @@ def plan(
         max_depth=max_depth,
         on_plan=on_plan,
         started=started,
-    ).raise_for_status()
+    )
+    if result.status == "unsolvable" and checked.inexact:
+        raise HanmlError(
+            f"no plan for hanml's encoding of these files; that is no proof: {checked.inexact}",
+            exit_code=EXIT_UNSOLVABLE,
+        )
+    result.raise_for_status()
     assert result.plan is not None
     vehicles = [v.name for v in mission.vehicles] if mission is not None else []
     mpu = mission.units.time if mission is not None else Fraction(1)
