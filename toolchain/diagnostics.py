@@ -108,6 +108,51 @@ def offset_position(text: str, offset: int) -> tuple[int, int]:
     return line, column
 
 
+NESTING_LIMIT = 100
+"""Brackets nested deeper than this are where a too-deep file is reported."""
+
+
+def too_deep(text: str, file: str, *, words: tuple[str, ...] = ()) -> Span:
+    """Where ``text`` nests too deeply for a reader that recursed out of its stack: the first
+    bracket (``[``, ``{``, ``(``) deeper than :data:`NESTING_LIMIT` outside double-quoted
+    strings; else the line with the most brackets and ``words`` (such as ANML's ``not``)."""
+    depth, quoted, escaped = 0, False, False
+    for offset, char in enumerate(text):
+        if quoted:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                quoted = False
+        elif char == '"':
+            quoted = True
+        elif char in "[{(":
+            depth += 1
+            if depth > NESTING_LIMIT:
+                line, column = offset_position(text, offset)
+                return Span(file, line, column, line, column + 1)
+        elif char in "]})":
+            depth = max(0, depth - 1)
+    lines = text.splitlines() or [""]
+    count = [sum(line.count(c) for c in "[{(") + sum(line.split().count(w) for w in words)
+             for line in lines]  # fmt: skip
+    best = count.index(max(count)) + 1
+    return Span(file, best, 1, best, 2)
+
+
+def nested_too_deeply(text: str, file: str, *, words: tuple[str, ...] = ()) -> HanmlError:
+    return HanmlError(
+        [
+            Diagnostic(
+                too_deep(text, file, words=words),
+                "nested too deeply to be read",
+                f"keep brackets and negations under {NESTING_LIMIT} levels deep",
+            )
+        ]
+    )
+
+
 def expected_words(words: Iterable[str], most: int = 8) -> str:
     """What a parser expected, in a person's words (``';', a name``), shortest list first."""
     unique = sorted(set(words))

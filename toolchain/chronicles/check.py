@@ -22,6 +22,7 @@ from toolchain.chronicles.model import (
     Lit,
     Model,
     ObjectDecl,
+    Op,
     RealType,
     Ref,
     StateVar,
@@ -68,6 +69,57 @@ class _Checker(Typer):
     def __init__(self, model: Model) -> None:
         super().__init__(model)
         self.files: dict[str, int] = {}
+        self.durations: set[str] = set()  # constants an action's duration equals
+
+    # -- values ------------------------------------------------------------------
+
+    def _duration(self, chronicle: Chronicle, expr: Expr, context: Context) -> None:
+        """A duration that is a negative number (``duration := -5``) can never hold; one
+        that is a constant (``duration := dur(a, b)``) is checked at the constant's values."""
+        if not (isinstance(expr, Op) and expr.op == "==" and len(expr.args) == 2):
+            return
+        left, right = expr.args
+        for this, other in ((left, right), (right, left)):
+            symbol = context.resolve(this) if isinstance(this, Ref) else None
+            if symbol is None or symbol.kind != "duration":
+                continue
+            if _negative(other):
+                self.error(
+                    self._at(other),
+                    f"the duration of action '{chronicle.name}' is negative: {show(other)}",
+                    "a duration is a number of time units, 0 or more",
+                )
+            elif isinstance(other, Ref):
+                named = context.resolve(other)
+                if named is not None and named.kind == "constant":
+                    self.durations.add(named.name)
+
+    def _given_once(
+        self, target: Ref, value: Expr, given: dict[str, tuple[Expr, Span | None]]
+    ) -> None:
+        """A value given twice must be the same (a warning), never another (an error);
+        a constant that is an action's duration cannot be negative."""
+        key = show(target)
+        if target.name in self.durations and _negative(value):
+            self.error(
+                self._at(value),
+                f"'{key}' is the duration of an action and cannot be negative: {show(value)}",
+            )
+        if key not in given:
+            given[key] = (value, target.span)
+            return
+        first, where = given[key]
+        at = f" (first given at {where})" if where else ""
+        if show(first) == show(value):
+            self.diagnostics.append(
+                Diagnostic(target.span, f"'{key}' is given twice{at}", severity="warning")
+            )
+        else:
+            self.error(
+                self._at(target),
+                f"conflicting values for '{key}': {show(value)}, and {show(first)}{at}",
+                "give each value once",
+            )
 
     def run(self) -> list[Diagnostic]:
         domain, problem = self.model.domain, self.model.problem
@@ -86,9 +138,11 @@ class _Checker(Typer):
             self._object_type(obj.type, obj.span)
         for chronicle in (*domain.actions, *domain.methods, problem.init):
             self._chronicle(chronicle)
+        given: dict[str, tuple[Expr, Span | None]] = {}
         for assignment in problem.values:
             self.where = assignment.span
             self._assignment_target(assignment.target, assignment.value)
+            self._given_once(assignment.target, assignment.value, given)
         unique = list(dict.fromkeys(self.diagnostics))
         return sorted(unique, key=Diagnostic.sort_key)
 
@@ -221,6 +275,8 @@ class _Checker(Typer):
         for constraint in chronicle.constraints:
             self.where = constraint.span
             self._boolean(constraint.expr, context, "constraint")
+            if chronicle.kind == "action":
+                self._duration(chronicle, constraint.expr, context)
         for condition in chronicle.conditions:
             self._condition(condition, context)
         for effect in chronicle.effects:
@@ -346,3 +402,13 @@ class _Checker(Typer):
             self._expr(value, context)
         else:
             self._value(value, symbol.type, context, f"value of '{target.name}'")
+
+
+def _negative(expr: Expr) -> bool:
+    """A literal number below 0 (``-5``, ``neg 5``)."""
+    if isinstance(expr, Lit):
+        return expr.kind != "bool" and expr.value < 0
+    if isinstance(expr, Op) and expr.op == "neg" and len(expr.args) == 1:
+        inner = expr.args[0]
+        return isinstance(inner, Lit) and inner.kind != "bool" and inner.value > 0
+    return False

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Callable, Iterable, Sequence
+from fractions import Fraction
 
 from toolchain.chronicles.model import (
     BOOL,
@@ -44,6 +45,10 @@ from toolchain.chronicles.scope import (
     type_of,
 )
 from toolchain.diagnostics import Diagnostic, Span
+
+NUMBER_LIMIT = 536_870_910
+"""Aries's largest integer: ``IntCst::MAX / 4 - 1`` of its 32-bit ``IntCst`` (aries
+``solver/src/core/cst.rs``); a number beyond it ends in Aries's "Value out of range"."""
 
 # ------------------------------------------------------------------ rendering bits
 
@@ -180,6 +185,20 @@ class Typer:
                     self._at(bound),
                     f"an interval bound must be a timepoint, got {_describe(bound, vtype)}",
                 )
+            elif vtype is not None:
+                self._timepoint_shape(bound, context)
+
+    def _timepoint_shape(self, bound: Expr, context: Context) -> None:
+        """An interval bound is one timepoint plus a delay (``end - 2``), or a number: the
+        shape the converter and the validator read (:func:`timing.timepoint`)."""
+        from toolchain.chronicles.timing import TimeError, timepoint
+
+        try:
+            timepoint(bound, context, value=lambda _: Fraction(1))
+        except TimeError as error:
+            self.error(error.span or self._at(bound), error.message, error.hint)
+        except ZeroDivisionError:
+            pass  # the delay's value is not known here (a division by a constant)
 
     def _boolean(self, expr: Expr, context: Context, what: str) -> None:
         vtype = self._expr(expr, context)
@@ -258,6 +277,17 @@ class Typer:
         ``wildcards`` allows a ``*`` here (the arguments of a value assignment).
         """
         if isinstance(expr, Lit):
+            value = expr.value
+            if (
+                not isinstance(value, bool)
+                and isinstance(value, int | Fraction)
+                and not -NUMBER_LIMIT <= value <= NUMBER_LIMIT
+            ):
+                self.error(
+                    self._at(expr),
+                    f"the number {show(expr)} is out of the planner's range",
+                    f"Aries plans with integers from -{NUMBER_LIMIT} to {NUMBER_LIMIT}",
+                )
             return type_of(expr, context)
         if isinstance(expr, Wildcard):
             if not wildcards:

@@ -12,7 +12,13 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source
+from toolchain.diagnostics import (
+    Diagnostic,
+    HanmlError,
+    Span,
+    nested_too_deeply,
+    read_source,
+)
 from toolchain.document.positions import JsonPath, Locator, limited, path_text
 from toolchain.document.write import SCHEMA_VERSION
 from toolchain.plan import DecompositionNode, Plan, TimedAction, fmt_time
@@ -361,7 +367,7 @@ def read_json(text: str, file: str = "<plan>", need: Need = "plan") -> PlanDocum
     try:
         return read_data(_decode(text, file, HINT), file, text, need)
     except RecursionError:  # json.loads, the positions and the decomposition recurse
-        raise fail(f"{file}: invalid JSON: nested too deeply", HINT) from None
+        raise nested_too_deeply(text, file) from None
 
 
 def read_data(

@@ -19,7 +19,15 @@ from pathlib import Path
 from typing import Any, Literal
 
 from toolchain.mission.errors import MissionDiagnostic, MissionError
-from toolchain.mission.load import _NAME, RESERVED, _describe, _syntax_error, known, parse_mission
+from toolchain.mission.load import (
+    _NAME,
+    RESERVED,
+    _describe,
+    _syntax_error,
+    known,
+    parse_mission,
+    too_deep_toml,
+)
 from toolchain.mission.locate import KeyPath, format_path, locate
 from toolchain.mission.model import MODES, Edge, Goal, Mission, Mode, Obstacle, Vehicle
 from toolchain.mission.write import to_toml
@@ -162,6 +170,8 @@ def parse_events(text: str, filename: str = "<events>") -> Events:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise EventsError([_syntax_error(exc, text, filename)]) from None
+    except RecursionError:
+        raise EventsError(too_deep_toml(text, filename).errors) from None
     reader = _Reader(filename, locate(text))
     events = reader.read(data)
     if reader.errors:

@@ -15,6 +15,8 @@ from typing import Any, cast
 
 import networkx as nx
 
+from toolchain.chronicles import typecheck
+from toolchain.diagnostics import NESTING_LIMIT, too_deep
 from toolchain.mission.errors import MissionDiagnostic, MissionError
 from toolchain.mission.locate import KeyPath, format_path, locate
 from toolchain.mission.model import (
@@ -33,6 +35,17 @@ from toolchain.mission.model import (
 )
 
 RESERVED = frozenset({"Vehicle", "Robot", "Obstacle", "Location"})
+ANML_KEYWORDS = frozenset(
+    {"action", "all", "and", "boolean", "constant", "exists", "false", "float", "fluent"}
+    | {"forall", "goal", "implies", "infinity", "instance", "integer", "method", "not", "or"}
+    | {"rational", "refines", "task", "timepoint", "true", "type", "variable", "when", "xor"}
+    | {"start", "end", "duration"}
+)
+"""The words of toolchain/anml/anml.lark and its built-in timepoints: a mission's names
+become ANML names, so none may be one of these (a test keeps the list in step)."""
+NUMBER_LIMIT = typecheck.NUMBER_LIMIT
+"""Aries's largest integer: a distance, a duration or a coordinate beyond it cannot be
+planned."""
 LENGTH_UNITS = {"m": Fraction(1), "km": Fraction(1000)}
 TIME_UNITS = {"s": Fraction(1, 60), "min": Fraction(1), "h": Fraction(60)}
 TOP_KEYS = (
@@ -72,11 +85,29 @@ def parse_mission(text: str, filename: str = "<mission>") -> Mission:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MissionError([_syntax_error(exc, text, filename)]) from None
+    except RecursionError:
+        raise too_deep_toml(text, filename) from None
     reader = _Reader(text, filename)
     mission = reader.mission(data)
     if reader.errors:
         raise MissionError(reader.errors)
     return mission
+
+
+def too_deep_toml(text: str, filename: str) -> MissionError:
+    """TOML nested beyond the reader's stack (tomllib recurses), at the deepest bracket."""
+    where = too_deep(text, filename)
+    return MissionError(
+        [
+            MissionDiagnostic(
+                filename,
+                where.line,
+                where.column,
+                "",
+                f"invalid TOML: nested too deeply (keep arrays under {NESTING_LIMIT} levels)",
+            )
+        ]
+    )
 
 
 def _syntax_error(exc: tomllib.TOMLDecodeError, text: str, filename: str) -> MissionDiagnostic:
@@ -214,7 +245,12 @@ class _Tables:
 
     def coordinate(self, t: Table, path: KeyPath, key: str) -> float | None:
         value = self.typed(t, path, key, (int, float), "a number")
-        return None if value is None else float(value)
+        if value is None:
+            return None
+        if not math.isfinite(value) or abs(value) > NUMBER_LIMIT:
+            self.error((*path, key), f"{key} must be a finite number, got {value}")
+            return None
+        return float(value)
 
     def number(self, t: Table, path: KeyPath, key: str) -> Fraction | None:
         """A positive number (integer, decimal or ``"a/b"``)."""
@@ -225,6 +261,13 @@ class _Tables:
             self.error((*path, key), f"expected a number, got {_describe(t[key])}")
         elif value <= 0:
             self.error((*path, key), f"{key} must be positive, got {t[key]}")
+            return None
+        elif not 1 / NUMBER_LIMIT <= value <= NUMBER_LIMIT:
+            self.error(
+                (*path, key),
+                f"{key} {t[key]} is out of the planner's range "
+                f"(Aries plans with numbers from 1/{NUMBER_LIMIT} to {NUMBER_LIMIT})",
+            )
             return None
         return value
 
@@ -252,6 +295,8 @@ class _Tables:
             self.error(at, f"invalid name '{name}': use letters, digits and _, not first a digit")
         elif name in RESERVED:
             self.error(at, f"name '{name}' is reserved (a planning type)")
+        elif name in ANML_KEYWORDS:
+            self.error(at, f"name '{name}' is an ANML keyword: choose another name")
         elif name in self.paths:
             self.error(
                 at, f"duplicate name '{name}' (already used by {self.where(self.paths[name])})"
@@ -329,7 +374,23 @@ class _Reader(_Tables):
         )
         if graph_ok:
             self.check_reachable(mission)
+        self.check_durations(mission)
         return mission
+
+    def check_durations(self, mission: Mission) -> None:
+        """Every move and exploration takes a number of time units that Aries can hold."""
+        for index, edge in enumerate(mission.edges):
+            for kind in mission.kinds:
+                if kind.name not in edge.kinds:
+                    continue
+                slowest = min(kind.speed, kind.explore_speed) if kind.explores else kind.speed
+                if edge.length / slowest > NUMBER_LIMIT:
+                    self.error(
+                        ("edges", index, "length"),
+                        f"{kind.name} takes over {NUMBER_LIMIT} time units on {edge}: out of "
+                        "the planner's range (a larger time unit, units.time, may help)",
+                    )
+                    break
 
     def units(self, data: Table) -> Units:
         t = self.table(data.get("units", {}), ("units",), ("length", "time")) or {}

@@ -100,16 +100,35 @@ def _mixed_pairs(paths: Sequence[Path]) -> list[Diagnostic]:
     return out
 
 
+def _too_deep(paths: Sequence[str | Path]) -> HanmlError:
+    """The file that nests deepest (brackets and negations), at its deepest place."""
+    from toolchain.diagnostics import nested_too_deeply, too_deep
+
+    texts = {str(p): read_source(p) for p in paths}
+    words = ("not",)
+
+    def depth(item: tuple[str, str]) -> int:
+        span = too_deep(item[1], item[0], words=words)
+        line = item[1].splitlines()[span.line - 1] if item[1] else ""
+        return line.count("(") + line.count("[") + line.split().count("not")
+
+    file, text = max(texts.items(), key=depth)
+    return nested_too_deeply(text, file, words=words)
+
+
 def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
     """Read and check files together; every semantic problem is reported at once, and
     rendered files that two renders wrote are refused (:func:`_mixed_pairs`)."""
     from toolchain.chronicles.check import check
 
-    model = parse(paths, language)
+    try:
+        model = parse(paths, language)
+        diagnostics = check(model)
+    except RecursionError:  # the readers and the checker recurse into expressions
+        raise _too_deep(paths) from None
     mixed = _mixed_pairs([Path(p) for p in paths])
     if mixed:
         raise HanmlError(mixed)
-    diagnostics = check(model)
     errors = [d for d in diagnostics if d.severity == "error"]
     if errors:
         raise HanmlError(errors)
