@@ -60,6 +60,15 @@ ANML_CASES = {
         FLAT.replace("duration := 5;", "duration := 9223372036854775807;"),
         "the number 9223372036854775807 is out of the planner's range",
     ),
+    "260 nested not": (
+        FLAT.replace("[end] visited(C);", "[end] " + "not " * 260 + "visited(C);"),
+        "nested too deeply",
+    ),
+    "durations that contradict": (
+        FLAT.replace("duration := 5;", "duration >= 5; duration <= 3;"),
+        "the temporal constraints of action 'drive' cannot hold together: duration >= 5, "
+        "duration <= 3",
+    ),
     "1e308 as a decimal": (
         FLAT.replace("duration := 5;", "duration := " + "1" + "0" * 308 + ";"),
         "is out of the planner's range",
@@ -86,6 +95,61 @@ def test_a_value_given_twice_alike_is_a_warning(tmp_path: Path) -> None:
     (tmp_path / "f.anml").write_text(FLAT + "road(A, B) := true;\n")
     result = hanml(tmp_path, "check", "f.anml")
     assert result.returncode == 0, result.stderr
+    assert "f.anml:25:1: warning: 'road(A, B)' is given twice (first given at f.anml:20:1)" in (
+        result.stderr
+    )
+
+
+def test_deep_nesting_is_refused_before_convert_writes(tmp_path: Path) -> None:
+    text = FLAT.replace("[end] visited(C);", "[end] " + "not " * 260 + "visited(C);")
+    (tmp_path / "f.anml").write_text(text)
+    result = hanml(tmp_path, "convert", "f.anml", "--to", "hddl", "-o", "out")
+    positioned(result, "f.anml", "nested too deeply")
+    assert "f.anml:24:407:" in result.stderr  # the 101st 'not'
+
+
+HDDL = FIXTURES / "hddl"
+
+
+def test_an_ordering_cycle_in_a_method_is_a_positioned_error(tmp_path: Path) -> None:
+    text = (HDDL / "temporal.hddl").read_text()
+    cyclic = text.replace("(< t0 t2))", "(< t0 t2) (< t2 t0))")
+    assert cyclic != text
+    (tmp_path / "d.hddl").write_text(cyclic)
+    result = hanml(tmp_path, "check", "d.hddl", str(HDDL / "temporal_problem.hddl"))
+    positioned(result, "d.hddl", "the temporal constraints of method 'visit_via' cannot hold")
+    assert "d.hddl:28:85:" in result.stderr and "end(t2) < start(t0)" in result.stderr
+
+
+def test_an_anml_ordering_cycle_is_a_positioned_error(tmp_path: Path) -> None:
+    text = """type Robot;
+task go(Robot r);
+action step(Robot r) { duration := 1; };
+method twice(Robot r) refines go(r) {
+  a : step(r);
+  b : step(r);
+  end(a) <= start(b);
+  end(b) + 2 <= start(a);
+};
+instance Robot r1;
+g : go(r1);
+"""
+    (tmp_path / "f.anml").write_text(text)
+    result = hanml(tmp_path, "check", "f.anml")
+    positioned(result, "f.anml", "the temporal constraints of method 'twice' cannot hold")
+    assert "f.anml:8:3:" in result.stderr
+    assert "end(b) + 2 <= start(a)" in result.stderr and "end(a) <= start(b)" in result.stderr
+
+
+def test_a_problem_for_another_domain_is_a_positioned_warning(tmp_path: Path) -> None:
+    text = (HDDL / "temporal_problem.hddl").read_text()
+    (tmp_path / "p.hddl").write_text(text.replace("(:domain temporal)", "(:domain other)"))
+    result = hanml(tmp_path, "check", str(HDDL / "temporal.hddl"), "p.hddl")
+    assert result.returncode == 0, result.stderr
+    assert (
+        "p.hddl:2:12: warning: the problem is for domain 'other', but the domain read is "
+        "'temporal'" in result.stderr
+    )
 
 
 MISSION_CASES = {

@@ -195,6 +195,16 @@ def render_all(
     return "\n".join(render(d, sources) for d in diagnostics)
 
 
+def warn(diagnostics: Iterable[Diagnostic]) -> None:
+    """Print warnings on stderr, positioned as errors are, while the command goes on (what
+    it prints on stdout, such as a JSON plan, stays clean)."""
+    import sys
+
+    text = render_all(d for d in diagnostics if d.severity == "warning")
+    if text:
+        print(text, file=sys.stderr)
+
+
 def fail(message: str, hint: str | None = None) -> HanmlError:
     """An error without a position (``raise fail(...)``): a message and maybe a hint."""
     return HanmlError([Diagnostic(None, message, hint)])

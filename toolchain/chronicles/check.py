@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from toolchain.chronicles import orderings
 from toolchain.chronicles.model import (
     ROOT_TYPE,
     START,
@@ -277,6 +278,7 @@ class _Checker(Typer):
             self._boolean(constraint.expr, context, "constraint")
             if chronicle.kind == "action":
                 self._duration(chronicle, constraint.expr, context)
+        self._orderings(chronicle, context, owner)
         for condition in chronicle.conditions:
             self._condition(condition, context)
         for effect in chronicle.effects:
@@ -301,6 +303,31 @@ class _Checker(Typer):
                 else:
                     labels[subtask.label] = subtask.span
             self._subtask(subtask, context)
+
+    def _orderings(self, chronicle: Chronicle, context: Context, owner: str) -> None:
+        """Temporal constraints that cannot hold together, such as a cycle of orderings
+        (:mod:`.orderings`): an error at the last of them, naming them all."""
+        found = orderings.cycle(chronicle, context)
+        if not found:
+            return
+        written = [e for e in found if e.text is not None]
+        spans = [e.span for e in written if e.span is not None]
+        if any(_within(d.span, s) for d in self.diagnostics for s in spans):
+            return  # already an error there (a negative duration)
+        texts = list(dict.fromkeys(e.text for e in written if e.text is not None))
+        implied = (
+            ", with start <= start(s) <= end(s) <= end for each subtask s"
+            if any(e.source.kind.startswith("sub_") for e in found if e.text is None)
+            else ", with start <= end"
+            if len(written) < len(found)
+            else ""
+        )
+        self.error(
+            max(spans) if spans else chronicle.span,
+            f"the temporal constraints of {owner} cannot hold together: "
+            f"{', '.join(texts)}{implied}",
+            "together they put a timepoint before itself: remove or change one of them",
+        )
 
     def _method_task(self, method: Chronicle, context: Context) -> None:
         task = method.task
@@ -402,6 +429,15 @@ class _Checker(Typer):
             self._expr(value, context)
         else:
             self._value(value, symbol.type, context, f"value of '{target.name}'")
+
+
+def _within(inner: Span | None, outer: Span) -> bool:
+    return (
+        inner is not None
+        and inner.file == outer.file
+        and (outer.line, outer.column) <= (inner.line, inner.column)
+        and (inner.end_line, inner.end_column) <= (outer.end_line, outer.end_column)
+    )
 
 
 def _negative(expr: Expr) -> bool:

@@ -44,7 +44,7 @@ from toolchain.chronicles.scope import (
     arith_type,
     type_of,
 )
-from toolchain.diagnostics import Diagnostic, Span
+from toolchain.diagnostics import NESTING_LIMIT, Diagnostic, Span
 
 NUMBER_LIMIT = 536_870_910
 """Aries's largest integer: ``IntCst::MAX / 4 - 1`` of its 32-bit ``IntCst`` (aries
@@ -116,6 +116,7 @@ class Typer:
         self.table = SymbolTable(model)
         self.diagnostics: list[Diagnostic] = []
         self.where: Span | None = None  # the statement being checked, for nodes without a span
+        self.depth = 0  # of the expression being checked (:meth:`_expr`)
 
     # -- reporting -------------------------------------------------------------
 
@@ -274,8 +275,24 @@ class Typer:
     def _expr(self, expr: Expr, context: Context, wildcards: bool = False) -> ValueType | None:
         """Check ``expr`` and give its type (None when unknown, already reported).
 
-        ``wildcards`` allows a ``*`` here (the arguments of a value assignment).
+        ``wildcards`` allows a ``*`` here (the arguments of a value assignment). An
+        expression nested deeper than :data:`NESTING_LIMIT` is an error at its outermost
+        too-deep part: the converter, the writers and the validator recurse into it.
         """
+        if self.depth >= NESTING_LIMIT:
+            self.error(
+                self._at(expr),
+                "nested too deeply",
+                f"keep expressions under {NESTING_LIMIT} levels deep",
+            )
+            return None
+        self.depth += 1
+        try:
+            return self._typed(expr, context, wildcards)
+        finally:
+            self.depth -= 1
+
+    def _typed(self, expr: Expr, context: Context, wildcards: bool) -> ValueType | None:
         if isinstance(expr, Lit):
             value = expr.value
             if (

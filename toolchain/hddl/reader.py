@@ -80,6 +80,7 @@ class Reader(Definitions, Interpreter[Token, None]):
         self.formulas = Formulas(self.s)
         self.where = "domain"
         self.out = _Read()
+        self.domain_names: dict[bool, tuple[str, m.Span | None]] = {}  # define: True
 
     def read(self, tree: Tree[Token], filename: str) -> None:
         self.s.file = filename
@@ -92,7 +93,7 @@ class Reader(Definitions, Interpreter[Token, None]):
 
     def domain(self, tree: Tree[Token]) -> None:
         self.where = "domain"
-        self.out.names.setdefault("domain", str(tree.children[0]))
+        self._domain_name(cast(Token, tree.children[0]), defined=True)
         self.visit_children(tree)
 
     def problem(self, tree: Tree[Token]) -> None:
@@ -104,7 +105,27 @@ class Reader(Definitions, Interpreter[Token, None]):
         pass
 
     def problem_domain(self, tree: Tree[Token]) -> None:
-        self.out.names.setdefault("domain", str(tree.children[0]))
+        self._domain_name(cast(Token, tree.children[0]), defined=False)
+
+    def _domain_name(self, name: Token, *, defined: bool) -> None:
+        """The domain's name, from its ``define`` or a problem's ``(:domain ...)``: a
+        problem that names another domain than the one read with it is a warning (the
+        files are read together as given; IPC 2020's po-Transport problems name
+        ``domain_htn`` for the domain ``transport``)."""
+        self.out.names.setdefault("domain", str(name))
+        if defined in self.domain_names:
+            return
+        self.domain_names[defined] = (str(name), self.s.span(name))
+        if len(self.domain_names) < 2:
+            return
+        (domain, at), (named, where) = self.domain_names[True], self.domain_names[False]
+        if domain.lower() != named.lower():
+            self.s.warn(
+                where,
+                f"the problem is for domain '{named}', but the domain read is '{domain}'"
+                + (f" ({at})" if at is not None else ""),
+                "the files are read together as given: check that they belong together",
+            )
 
     def unsupported(self, tree: Tree[Token]) -> None:
         keyword = cast(Token, tree.children[0])

@@ -3,7 +3,6 @@ events files, and the jobs on planning files alone (``check``, ``fmt``, ``dump``
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +10,7 @@ from typing import TYPE_CHECKING
 
 from toolchain import mission as mission_io
 from toolchain.chronicles.model import Model
-from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source, render_all
+from toolchain.diagnostics import Diagnostic, HanmlError, Span, fail, read_source, warn
 from toolchain.files import write_all_atomic
 from toolchain.mission import Mission
 from toolchain.pipeline.outcome import Outcome, lines
@@ -132,9 +131,7 @@ def load(paths: Sequence[str | Path], language: str | None = None) -> Model:
     errors = [d for d in diagnostics if d.severity == "error"]
     if errors:
         raise HanmlError(errors)
-    warnings = [*model.warnings, *(d for d in diagnostics if d.severity == "warning")]
-    if warnings:  # what the readers accepted, said once, on stderr
-        sys.stderr.write(render_all(warnings) + "\n")
+    warn([*model.warnings, *diagnostics])  # what the readers accepted, said once
     return model
 
 
