@@ -31,7 +31,7 @@ from toolchain.chronicles.model import (
     TaskDecl,
     TypeDecl,
 )
-from toolchain.chronicles.printer import show
+from toolchain.chronicles.printer import print_expr, show
 from toolchain.chronicles.scope import (
     BUILTIN_TIMEPOINTS,
     Context,
@@ -100,7 +100,7 @@ class _Checker(Typer):
     ) -> None:
         """A value given twice must be the same (a warning), never another (an error);
         a constant that is an action's duration cannot be negative."""
-        key = show(target)
+        key = print_expr(target)  # in full: show() cuts long names alike
         if target.name in self.durations and _negative(value):
             self.error(
                 self._at(value),

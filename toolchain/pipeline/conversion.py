@@ -107,7 +107,7 @@ def _check_converted(files: dict[str, str], to: str) -> None:
             model = parse_sources(list(sources.items()))
         errors = [d for d in check(model) if d.severity == "error"]
     except HanmlError as error:
-        errors = error.diagnostics
+        errors = [d for d in error.diagnostics if d.severity == "error"]
     if errors:
         count = f"{len(errors)} error{'s' if len(errors) > 1 else ''}"
         bug = WriterBug(
