@@ -40,6 +40,7 @@ ANML_KEYWORDS = frozenset(
     | {"forall", "goal", "implies", "infinity", "instance", "integer", "method", "not", "or"}
     | {"rational", "refines", "task", "timepoint", "true", "type", "variable", "when", "xor"}
     | {"start", "end", "duration"}
+    | {"contains", "function", "motivated", "predicate", "with"}  # FAPE's dialect
 )
 """The words of toolchain/anml/anml.lark and its built-in timepoints: a mission's names
 become ANML names, so none may be one of these (a test keeps the list in step)."""
