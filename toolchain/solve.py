@@ -71,9 +71,22 @@ found, that plan comes back unproven. Any other panic is reported at once."""
 EXECUTABLE_ENV = "HANML_ARIES_EXECUTABLE"
 """An Aries executable to use instead of the one shipped with up-aries (fault injection)."""
 
+HORIZONS = (10_000, 50_000_000)
+"""The latest time a plan may reach, in the model's time units: Aries bounds every timepoint
+by ``ARIES_PLANNING_HORIZON`` (10 000 by default), and answers "unsolvable" when no plan ends
+before it. A search runs within the first horizon (the larger one made step 3's proof twice
+as slow, measured at a load of 20); an "unsolvable" answer is searched again within the
+second, the most Aries can represent (it holds a time as a 32-bit integer of tenths,
+``ARIES_LCP_TIME_SCALE`` 10, at most ``IntCst::MAX / 4``: 53 687 091 units). A plan found
+within the first is optimal within the second as well, since the metric is the makespan;
+"no plan exists" means that none ends before 50 000 000 time units. Without the second run,
+a hierarchical problem whose plans go beyond 10 000 (a timed literal at 10 000, Satellite's
+times scaled by 10) was reported unsolvable: a wrong verdict."""
+
 ARIES_ENV = {"ARIES_PLANNING_PREPRO_STATE_VARS": "false"}
 """Set in the Aries process: the state-variable preprocessing crashes on static predicates
-over two objects (e.g. ``path(Location, Location)``)."""
+over two objects (e.g. ``path(Location, Location)``); the horizon is set per run
+(:data:`HORIZONS`)."""
 
 Mode = Literal["first", "optimal", "anytime"]
 Status = Literal["optimal", "solved", "unsolvable", "timeout"]
@@ -156,10 +169,11 @@ class SolveResult:
 
 
 @contextlib.contextmanager
-def _aries_environment() -> Iterator[None]:
+def _aries_environment(horizon: int) -> Iterator[None]:
     """The environment variables the Aries process needs, for the time of the call."""
-    saved = {k: os.environ.get(k) for k in ARIES_ENV}
-    os.environ.update(ARIES_ENV)
+    variables = {**ARIES_ENV, "ARIES_PLANNING_HORIZON": str(horizon)}
+    saved = {k: os.environ.get(k) for k in variables}
+    os.environ.update(variables)
     try:
         yield
     finally:
@@ -293,13 +307,18 @@ def _solve(
     run = _Run(conversion, mode, None, depth, on_plan, log)
     run.started = started
     crashes: list[str] = []
+    horizons = list(HORIZONS)
     while True:
         left = None if deadline is None else deadline - time.monotonic()
         if left is not None and left <= 0:
-            run.final_status = "TIMEOUT"  # the time went on reading and converting
+            # the time went on reading and converting, or on the first horizon only
+            run.final_status = "TIMEOUT"
             break
         try:
-            _attempt(run, params, left, deadline)
+            _attempt(run, params, left, deadline, horizons[0])
+            if run.final_status.startswith("UNSOLVABLE") and len(horizons) > 1:
+                horizons.pop(0)
+                continue  # no plan ends within the first horizon: search within the second
         except HanmlError as error:
             out_of_time = deadline is not None and deadline - time.monotonic() < 1.0
             message = error.diagnostics[0].message
@@ -339,6 +358,7 @@ def _attempt(
     params: dict[str, Any],
     timeout: float | None,
     deadline: float | None,
+    horizon: int,
 ) -> None:
     """One Aries run within ``timeout`` seconds (killed :data:`KILL_GRACE` after
     ``deadline``); its output goes to the run's log (after the output of a crashed run, so
@@ -348,7 +368,7 @@ def _attempt(
     run.timeout = timeout
     watchdog = AriesProcesses(None if deadline is None else deadline + KILL_GRACE)
     try:
-        with _aries_environment(), watchdog:
+        with _aries_environment(horizon), watchdog:
             run.stream = run.log.stream
             run.final_status = ""
             if run.mode == "anytime":
@@ -550,12 +570,14 @@ def lift_plan(up_plan: Any, reverse: ReverseMap) -> Plan:
     timed = up_plan.action_plan if hierarchical else up_plan
     ids: dict[int, str] = {}
     actions: list[TimedAction] = []
+    scale = Fraction(reverse.time_scale)
     if hasattr(timed, "timed_actions"):
         entries = sorted(
             timed.timed_actions, key=lambda e: (Fraction(e[0]), e[1].action.name, str(e[1]))
         )
     else:  # a sequential plan (a non-temporal problem): the i-th action at time i
         entries = [(Fraction(i), a, Fraction(0)) for i, a in enumerate(timed.actions, 1)]
+        scale = Fraction(1)  # steps, not times
     for start, instance, duration in entries:
         origin = reverse.action(instance.action.name)
         if origin is not None and origin.hidden:
@@ -568,8 +590,8 @@ def lift_plan(up_plan: Any, reverse: ReverseMap) -> Plan:
         actions.append(
             TimedAction(
                 action_id,
-                Fraction(start),
-                Fraction(duration if duration is not None else 0),
+                Fraction(start) / scale,
+                Fraction(duration if duration is not None else 0) / scale,
                 name,
                 args[:arity],
                 origin.chronicle if origin is not None else None,

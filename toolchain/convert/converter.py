@@ -102,5 +102,24 @@ class Converter:
 
 
 def convert(model: Model, *, env: Environment | None = None) -> Conversion:
-    """Convert ``model`` (raises HanmlError listing every refused construct)."""
-    return Converter(model, env=env).convert()
+    """Convert ``model`` (raises HanmlError listing every refused construct). Its numbers
+    are made exact integers first (:func:`toolchain.chronicles.integers.integral`: Aries
+    has no real numbers); a plan's times come back in the model's units."""
+    from toolchain.chronicles.integers import Inexact, integral
+    from toolchain.convert.refused import Refused
+
+    try:
+        exact = integral(model)
+    except Inexact as error:
+        raise Refused(
+            error.span,
+            f"these numbers cannot be made exact integers: {error.reason}",
+            "Aries plans with integers only (docs/model.md, 'Numbers')",
+        ) from None
+    conversion = Converter(exact.model, env=env).convert()
+    conversion.reverse.time_scale = exact.time_scale
+    if exact.time_scale != 1:
+        conversion.encodings.append(f"'time': scaled by {exact.time_scale} to be integers")
+    for name, k in sorted(exact.scales.items()):
+        conversion.encodings.append(f"'{name}': scaled by {k} to be integers")
+    return conversion

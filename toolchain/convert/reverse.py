@@ -84,6 +84,9 @@ class ReverseMap:
     """UP subtask identifier → the user's label, for labels that had to be renamed."""
     initial_labels: tuple[str, ...] = ()
     """The labels of the initial chronicle's subtasks, in source order."""
+    time_scale: int = 1
+    """UP time units per model time unit (:mod:`toolchain.chronicles.integers`): a plan's
+    times are divided by it."""
 
     def action(self, up_name: str) -> ActionOrigin | None:
         return self.actions.get(up_name)

@@ -10,7 +10,7 @@ from toolchain.chronicles.model import Expr, Op, Param, Ref
 from toolchain.chronicles.walk import mentions_time
 from toolchain.plan import TimedAction
 from toolchain.validate.context import Instance, Room
-from toolchain.validate.semantics import EvalError, Value, show_value, text_of
+from toolchain.validate.semantics import EvalError, NeedsTime, Value, at, show_value, text_of
 
 
 class Actions(Room):
@@ -95,8 +95,16 @@ class Actions(Room):
         for constraint in instance.chronicle.constraints:
             expr = constraint.expr
             text = text_of(expr, instance.context, instance.env)
-            try:
+            try:  # a fluent in a duration is read at the action's start (as PDDL does)
                 holds = self.evaluator.holds(expr, instance.context, instance.env, None)
+            except NeedsTime:
+                try:
+                    holds = self.evaluator.holds(
+                        expr, instance.context, instance.env, at(action.start)
+                    )
+                except EvalError as error:
+                    self.cannot(f"the constraint {text} of {who}: {error.message}", action.start)
+                    continue
             except EvalError as error:
                 self.cannot(f"the constraint {text} of {who}: {error.message}", action.start)
                 continue
