@@ -320,12 +320,14 @@ def test_the_executable_can_come_from_the_environment(
 
 @pytest.mark.aries
 def test_an_unsupported_construct_is_an_engine_error() -> None:
-    text = (SOLVE / "flat.anml").read_text() + "\nfluent float level := 0.5;\n[end] level > 0.25;\n"
-    conversion = convert(parse_text(text, "real.anml"))
+    """A product of two fluents: Aries has no nonlinear arithmetic (a real, which it refused
+    as well, is now made an exact integer by the converter: test_integers.py)."""
+    extra = "\nfluent integer a := 2;\nfluent integer b := 3;\n[end] a * b > 5;\n"
+    conversion = convert(parse_text((SOLVE / "flat.anml").read_text() + extra, "product.anml"))
     with pytest.raises(HanmlError) as info:
         solve(conversion, mode="first", timeout=5)
     assert info.value.exit_code == EXIT_ENGINE_ERROR
-    assert "Real" in info.value.diagnostics[0].message
+    assert "Unsupported operator up:times" in info.value.diagnostics[0].message
 
 
 @pytest.mark.aries
