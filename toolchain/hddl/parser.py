@@ -38,7 +38,7 @@ from pathlib import Path
 from lark import Lark, Token, Tree
 
 from toolchain.chronicles.model import Model
-from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source, warn
+from toolchain.diagnostics import Diagnostic, HanmlError, offset_position, read_source
 from toolchain.hddl.names import local_names, model_names
 from toolchain.hddl.reader import Reader
 from toolchain.syntax import Unexpected, blank, describe, lalr, parse, point, unclosed
