@@ -32,7 +32,7 @@ from lark import Lark, Token
 
 from toolchain.anml.parser import _COMMENT, GRAMMAR, _syntax_error
 from toolchain.syntax import lalr, parse
-from toolchain.syntax.layout import Lines, Piece, pieces, same_pieces, tokens_of
+from toolchain.syntax.layout import Lines, Piece, format_checked, pieces, tokens_of
 
 INDENT = 4
 _OPEN = frozenset({"LPAR", "LSQB"})
@@ -63,11 +63,7 @@ def read_pieces(text: str, filename: str) -> list[Piece]:
 
 def format_text(text: str, filename: str = "<string>") -> str:
     """The file laid out again; raises the parser's error on a file that does not read."""
-    before = read_pieces(text, filename)
-    out = layout(before)
-    if not same_pieces(before, read_pieces(out, filename)):  # pragma: no cover - a bug
-        raise RuntimeError(f"formatting {filename} would change its tokens or comments")
-    return out
+    return format_checked(text, filename, read_pieces, layout)
 
 
 @dataclass

@@ -12,7 +12,7 @@ chosen: line breaks, indentation and spaces. Each language's rules live beside i
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 from lark import Token, Tree
@@ -144,3 +144,18 @@ class Lines:
         while lines and not lines[-1]:
             lines.pop()
         return "".join(f"{line}\n" for line in lines)
+
+
+def format_checked(
+    text: str,
+    filename: str,
+    read: Callable[[str, str], list[Piece]],
+    lay_out: Callable[[Sequence[Piece]], str],
+) -> str:
+    """``text`` laid out by ``lay_out``, proven by reading the output again with ``read``:
+    the same tokens and comments, or a RuntimeError (a bug in a layout, never the user's)."""
+    before = read(text, filename)
+    out = lay_out(before)
+    if not same_pieces(before, read(out, filename)):  # pragma: no cover - a bug
+        raise RuntimeError(f"formatting {filename} would change its tokens or comments")
+    return out
