@@ -76,6 +76,23 @@ def _own_cache(tmp_path_factory: pytest.TempPathFactory) -> Generator[None, None
         os.environ["HANML_CACHE_DIR"] = before
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _own_tmp(tmp_path_factory: pytest.TempPathFactory) -> Generator[None, None, None]:
+    """The logs the suite's injected faults leave (a crash keeps its log, as it should) go
+    to a folder of the run's own, in this process (``tempfile``) and in the commands it
+    starts (``TMPDIR``), not into the machine's /tmp."""
+    import tempfile
+
+    before, folder = os.environ.get("TMPDIR"), tmp_path_factory.mktemp("tmp")
+    os.environ["TMPDIR"], tempfile.tempdir = str(folder), str(folder)
+    yield
+    tempfile.tempdir = None
+    if before is None:
+        os.environ.pop("TMPDIR", None)
+    else:
+        os.environ["TMPDIR"] = before
+
+
 # ----------------------------------------------------------------------- hypothesis
 
 _HEALTH = [HealthCheck.too_slow]  # the shared 2-core machine makes generation slow at times
