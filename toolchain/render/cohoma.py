@@ -81,6 +81,18 @@ def worth_exploring(mission: Mission, edge: Edge, mode: str) -> bool:
     )
 
 
+def objects_by_type(mission: Mission) -> dict[str, list[str]]:
+    """The mission's objects under their ANML type: vehicles by kind, the locations, the
+    obstacles by type (what every problem template declares)."""
+    objects: dict[str, list[str]] = defaultdict(list)
+    for v in mission.vehicles:
+        objects[v.kind].append(v.name)
+    objects["Location"] = [loc.name for loc in mission.locations]
+    for o in mission.obstacles:
+        objects[o.type].append(o.name)
+    return objects
+
+
 def problem_context(
     mission: Mission, model: ModelName, tight: tuple[str, ...] = ()
 ) -> dict[str, Any]:
@@ -94,12 +106,7 @@ def problem_context(
                 f"obstacles ({', '.join(names)}); the CoHoMa templates allow one per location: "
                 "secure or merge them"
             )
-    objects: dict[str, list[str]] = defaultdict(list)
-    for v in mission.vehicles:
-        objects[v.kind].append(v.name)
-    objects["Location"] = [loc.name for loc in mission.locations]
-    for o in mission.obstacles:
-        objects[o.type].append(o.name)
+    objects = objects_by_type(mission)
 
     path: list[Fact] = []
     dur: list[Fact] = []

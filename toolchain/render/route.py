@@ -7,7 +7,7 @@ from collections import defaultdict
 from typing import Any
 
 from toolchain.mission import Mission
-from toolchain.render.cohoma import Fact, domain_context
+from toolchain.render.cohoma import Fact, domain_context, objects_by_type
 from toolchain.routes.choose import Choice
 from toolchain.routes.problem import Explore, Secure
 from toolchain.routes.selection import Selection, group_label, layout, need_task
@@ -24,12 +24,7 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
     problem = selection.problem
     allowed = Symmetry(problem, need_order(selection), symmetry).allowed
     mission = problem.mission
-    objects: dict[str, list[str]] = defaultdict(list)
-    for v in mission.vehicles:
-        objects[v.kind].append(v.name)
-    objects["Location"] = [loc.name for loc in mission.locations]
-    for o in mission.obstacles:
-        objects[o.type].append(o.name)
+    objects = objects_by_type(mission)
 
     walks: dict[str, set[tuple[str, str]]] = defaultdict(set)  # group -> hops walked
     explorations: dict[str, set[tuple[str, str]]] = {"air": set(), "ground": set()}
