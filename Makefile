@@ -27,8 +27,8 @@ format: $(STAMP) ## apply ruff's formatting and safe fixes
 	$(VENV)/bin/ruff check --fix toolchain tests bench
 	$(VENV)/bin/ruff format toolchain tests bench
 
-plan: $(STAMP) ## plan the reference mission, step 1, with the optimized model
-	$(VENV)/bin/hanml plan problems/cohoma/step1.toml --model optimized
+plan: $(STAMP) ## plan the reference mission, step 1, with the default model (route)
+	$(VENV)/bin/hanml plan problems/cohoma/step1.toml
 
 test: lint ## lint, then the test suite without the tests marked slow (SLOW=1: with them)
 	$(VENV)/bin/pytest $(if $(SLOW),--slow)

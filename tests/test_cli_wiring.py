@@ -51,6 +51,9 @@ def calls(monkeypatch: pytest.MonkeyPatch) -> Calls:
         "fmt": Outcome("formatted\n", "", 0),
         "validate": Outcome("valid: 2 actions, makespan 05:30\n", "", 0),
         "render": [Path("out/domain.anml")],
+        "render_model": lambda path, model: pipeline.ModelChoice(
+            model or "optimized", None if model else "route model: why; rendered with ..."
+        ),
         "convert_files": [],
         "replan": next_mission,
         "advance": next_mission,
@@ -130,7 +133,7 @@ def test_plan_passes_its_options_on(calls: Calls) -> None:
     defaults = runner.invoke(app, ["plan", "m.toml"])
     assert defaults.exit_code == 0
     assert calls[-2][2] == {
-        "model": "optimized",
+        "model": None,  # the pipeline chooses (pipeline.mission_model)
         "mode": "anytime",
         "timeout": None,
         "max_depth": None,
@@ -221,9 +224,16 @@ def test_validate(calls: Calls) -> None:
 
 
 def test_render_and_convert_say_what_they_wrote_on_stderr(calls: Calls) -> None:
-    result = runner.invoke(app, ["render", "m.toml", "-o", "out", "--force"])
+    result = runner.invoke(app, ["render", "m.toml", "-o", "out", "--force", "-m", "natural"])
     assert (result.exit_code, result.stdout, result.stderr) == (0, "", "wrote out/domain.anml\n")
-    assert only(calls, "render") == ((Path("m.toml"), "optimized", Path("out"), True), {})
+    assert only(calls, "render_model") == ((Path("m.toml"), "natural"), {})
+    assert only(calls, "render") == ((Path("m.toml"), "natural", Path("out"), True), {})
+    calls.clear()  # the default model: the pipeline's choice, and its note first
+    result = runner.invoke(app, ["render", "m.toml", "-o", "out"])
+    assert (result.exit_code, result.stdout) == (0, "")
+    assert result.stderr == "note: route model: why; rendered with ...\nwrote out/domain.anml\n"
+    assert only(calls, "render_model") == ((Path("m.toml"), None), {})
+    assert only(calls, "render") == ((Path("m.toml"), "optimized", Path("out"), False), {})
     result = runner.invoke(app, ["convert", "d.hddl", "--to", "anml", "-o", "o", "--from", "hddl"])
     assert result.exit_code == 0 and result.stderr == "the files in o are up to date\n"
     assert only(calls, "convert_files") == (
@@ -246,6 +256,7 @@ def test_replan_then_plan(calls: Calls) -> None:
     )
     (planned,), options = only(calls, "plan")
     assert planned == [Path("next.toml")] and options["mode"] == "first"
+    assert options["model"] is None  # the pipeline chooses
     conflict = runner.invoke(
         app, ["replan", "m.toml", "e.toml", "-o", "n.toml", "--json", "--format", "text"]
     )

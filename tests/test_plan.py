@@ -112,7 +112,9 @@ def test_reference_steps_give_the_papers_plans(
     step: str, depth: int, makespan: int, route: list[str]
 ) -> None:
     mission_file = STEPS / f"{step}.toml"
-    job = pipeline.plan([mission_file], mode="optimal", max_depth=depth, timeout=120)
+    job = pipeline.plan(
+        [mission_file], model="optimized", mode="optimal", max_depth=depth, timeout=120
+    )
     assert job.result.status == "optimal" and job.result.depth == depth
     assert abs(job.operator.makespan - makespan) <= 1
     assert humans_route(job.operator) == route
@@ -170,14 +172,15 @@ def test_natural_model_gives_the_same_makespan_on_step1() -> None:
 
 @pytest.mark.aries
 def test_first_mode_plans_are_valid_whatever_their_makespan() -> None:
-    job = pipeline.plan([STEPS / "step2.toml"], mode="first", timeout=60)
+    job = pipeline.plan([STEPS / "step2.toml"], model="optimized", mode="first", timeout=60)
     assert job.result.status in ("solved", "optimal")
     check_against_mission(load_mission(STEPS / "step2.toml"), job.plan)
 
 
 @pytest.mark.aries
 def test_cli_text_json_and_raw(tmp_path: Path) -> None:
-    args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "--quiet"]
+    args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
+    args += ["--max-depth", "6", "--quiet"]
     text = runner.invoke(app, args)
     assert text.exit_code == 0, text.output
     lines = text.output.splitlines()
@@ -208,7 +211,7 @@ def test_the_depth_bound_comes_from_the_mission() -> None:
 
     bounds = [depth_bound(load_mission(STEPS / f"{s}.toml")) for s in ("step1", "step2", "step3")]
     assert bounds == [6, 7, 7]
-    job = pipeline.plan([STEPS / "step1.toml"], timeout=60)  # the defaults: anytime, bound
+    job = pipeline.plan([STEPS / "step1.toml"], model="optimized", timeout=60)  # anytime, bound
     assert job.result.mode == "anytime" and job.result.depth == 6
     assert job.result.status == "optimal" and abs(job.operator.makespan - 28) <= 1
 
@@ -223,8 +226,10 @@ def test_planning_files_directly() -> None:
 @pytest.mark.aries
 def test_unsolvable_within_the_bound_has_its_exit_code() -> None:
     result = runner.invoke(
-        app, ["plan", str(STEPS / "step2.toml"), "--mode", "optimal", "--max-depth", "3", "-q"]
-    )
+        app,
+        ["plan", str(STEPS / "step2.toml"), "-m", "optimized", "--mode", "optimal",
+         "--max-depth", "3", "-q"],
+    )  # fmt: skip
     assert result.exit_code == EXIT_UNSOLVABLE
     assert "no plan exists within depth 3" in result.output
     assert "--max-depth" in result.output
@@ -248,7 +253,8 @@ def test_an_aries_crash_has_its_exit_code(tmp_path: Path, monkeypatch: pytest.Mo
     )
     fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("HANML_ARIES_EXECUTABLE", str(fake))
-    result = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--timeout", "5", "-q"])
+    args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--timeout", "5", "-q"]
+    result = runner.invoke(app, args)
     assert result.exit_code == EXIT_CRASH
     assert "Aries crashed: thread 'main' panicked at src/solver.rs:1:1:" in result.output
     assert "Traceback" not in result.output

@@ -139,7 +139,9 @@ def test_secure_lose_and_objective_events() -> None:
 @pytest.fixture(scope="module")
 def step1_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real, optimal Aries plan of step 1 (makespan 28), as `hanml plan --json` prints it."""
-    job = pipeline.plan([STEPS / "step1.toml"], mode="optimal", max_depth=6, timeout=60)
+    job = pipeline.plan(
+        [STEPS / "step1.toml"], model="optimized", mode="optimal", max_depth=6, timeout=60
+    )
     assert job.result.status == "optimal"
     path = tmp_path_factory.mktemp("plan") / "step1.plan.json"
     path.write_text(present.json_text(job.operator, job.plan), encoding="utf-8")
@@ -266,8 +268,8 @@ def test_replan_then_plan(tmp_path: Path) -> None:
         "--plan", "--mode", "first", "--timeout", "30", "-q",
     )  # fmt: skip
     assert result.exit_code == 0, result.output
-    assert "Plan for cohoma-step2, optimized model" in result.output
-    assert "makespan" in result.output and out.exists()
+    assert "Plan for cohoma-step2, route model" in result.output  # the default
+    assert "makespan 37:00 (optimal)" in result.output and out.exists()
 
 
 # ---------------------------------------------------------------- bad events

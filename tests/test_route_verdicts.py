@@ -132,7 +132,8 @@ def test_what_the_route_model_does_not_plan_is_refused() -> None:
     )
     with pytest.raises(HanmlError) as caught:
         choose(two_at_b)
-    assert caught.value.exit_code == 1 and "B has t and u" in str(caught.value)
+    assert caught.value.exit_code == 1
+    assert "B has several unsecured obstacles (t and u)" in str(caught.value)
 
 
 # two identical UAVs at D, on the line A–B–E–D–C (the symmetry breaking restricts the first

@@ -422,7 +422,7 @@ def test_hanml_validate_on_planning_files(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def step1() -> pipeline.PlanJob:
-    return pipeline.plan([STEPS / "step1.toml"], mode="optimal", max_depth=6)
+    return pipeline.plan([STEPS / "step1.toml"], model="optimized", mode="optimal", max_depth=6)
 
 
 @pytest.fixture(scope="module")
@@ -467,7 +467,8 @@ def test_hanml_plan_validates_every_plan(step1: pipeline.PlanJob, tmp_path: Path
 
 @pytest.mark.aries
 def test_the_cli_prints_the_verdict_last() -> None:
-    args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "-q"]
+    args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
+    args += ["--max-depth", "6", "-q"]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     assert result.output.endswith("\nvalidated: the plan is valid\n")
@@ -489,7 +490,8 @@ def test_an_invalid_planner_plan_is_a_loud_error(monkeypatch: pytest.MonkeyPatch
         return result
 
     monkeypatch.setattr(solving, "solve", broken)
-    args = ["plan", str(STEPS / "step1.toml"), "--mode", "optimal", "--max-depth", "6", "-q"]
+    args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
+    args += ["--max-depth", "6", "-q"]
     result = runner.invoke(app, args)
     assert result.exit_code == EXIT_INVALID_PLAN == 8
     assert "error: the planner's plan is invalid" in result.output

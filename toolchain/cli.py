@@ -217,15 +217,25 @@ def dump(files: Files) -> None:
 def render(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
     model: Annotated[
-        str, typer.Option("--model", "-m", help="natural, optimized or route.")
-    ] = "optimized",
+        str | None,
+        typer.Option(
+            "--model",
+            "-m",
+            show_default=False,
+            help="natural, optimized or route (default: route, or optimized where the route "
+            "model cannot plan the mission, with a note saying why).",
+        ),
+    ] = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("out"),
     force: Annotated[
         bool, typer.Option("--force", help="Overwrite files that were edited by hand.")
     ] = False,
 ) -> None:
     """Render a mission into OUT/domain.anml and OUT/problem.anml."""
-    written = pipeline.render(mission, model, out, force)
+    chosen = pipeline.render_model(mission, model)
+    if chosen.note is not None:
+        _err(f"note: {chosen.note}")
+    written = pipeline.render(mission, chosen.name, out, force)
     for path in written:
         _err(f"wrote {path}")
     if not written:
@@ -309,7 +319,14 @@ def check_plan_options(
 
 
 ModelOpt = Annotated[
-    str, typer.Option("--model", "-m", help="For a mission: natural, optimized or route.")
+    str | None,
+    typer.Option(
+        "--model",
+        "-m",
+        show_default=False,
+        help="For a mission: natural, optimized or route (default: route, or optimized where "
+        "the route model cannot plan the mission, with a note saying why).",
+    ),
 ]
 ModeOpt = Annotated[
     str,
@@ -347,7 +364,7 @@ JsonOpt = Annotated[bool, typer.Option("--json", help="The HMI's JSON document (
 def _solve_and_print(
     inputs: list[Path],
     *,
-    model: str,
+    model: str | None,
     mode: str,
     timeout: float | None,
     max_depth: int | None,
@@ -378,7 +395,7 @@ def plan(
     inputs: Annotated[
         list[Path], typer.Argument(help="MISSION.toml, or DOMAIN PROBLEM planning files.")
     ],
-    model: ModelOpt = "optimized",
+    model: ModelOpt = None,
     mode: ModeOpt = "anytime",
     timeout: TimeoutOpt = None,
     max_depth: DepthOpt = None,
@@ -396,7 +413,8 @@ def plan(
         bool,
         typer.Option(
             "--optimize",
-            help="Solve the model hanml optimize gives, map the plan back, validate it here.",
+            help="Solve the model hanml optimize gives, map the plan back, validate it here "
+            "(a mission: its optimized model unless --model says otherwise).",
         ),
     ] = False,
 ) -> None:
@@ -508,7 +526,7 @@ def replan(
         bool,
         typer.Option("--plan", help="Then plan the next mission and print the plan."),
     ] = False,
-    model: ModelOpt = "optimized",
+    model: ModelOpt = None,
     mode: ModeOpt = "anytime",
     timeout: TimeoutOpt = None,
     max_depth: DepthOpt = None,

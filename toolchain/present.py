@@ -23,7 +23,11 @@ def text(plan: OperatorPlan, title: str | None = None) -> str:
     """Aligned timelines, one vehicle after the other, then the makespan."""
     lines: list[str] = []
     if title:
-        lines += [title, ""]
+        lines.append(title)
+    if plan.info.get("note"):  # the default model could not plan it: why, and which did
+        lines.append(f"note: {plan.info['note']}")
+    if lines:
+        lines.append("")
     if plan.info.get("sequential"):
         return _steps(plan, lines)
     width = max((len(v) for v in plan.timelines), default=0)

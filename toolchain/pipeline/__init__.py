@@ -9,15 +9,26 @@ calls them through this module only, so its wiring is tested with them patched h
 """
 
 from toolchain.pipeline.conversion import TARGET_SUFFIX, convert_files, converted
-from toolchain.pipeline.missions import NextMission, advance, render, replan, show
+from toolchain.pipeline.missions import (
+    NextMission,
+    advance,
+    render,
+    render_model,
+    replan,
+    show,
+)
 from toolchain.pipeline.optimizing import OptimizeJob, explanation, optimize_files
 from toolchain.pipeline.outcome import Outcome
 from toolchain.pipeline.planning import (
+    DEFAULT_MODEL,
+    FALLBACK_MODEL,
     PLAN_FORMATS,
+    ModelChoice,
     PlanJob,
     ValidationJob,
     ipc_plan,
     minutes,
+    mission_model,
     model_name,
     output_format,
     plan,
@@ -43,11 +54,14 @@ from toolchain.pipeline.sources import (
 from toolchain.validate import EXIT_INVALID_PLAN
 
 __all__ = [
+    "DEFAULT_MODEL",
     "EXIT_INVALID_PLAN",
+    "FALLBACK_MODEL",
     "LANGUAGES",
     "PLAN_FORMATS",
     "TARGET_SUFFIX",
     "Formatted",
+    "ModelChoice",
     "NextMission",
     "OptimizeJob",
     "Outcome",
@@ -66,6 +80,7 @@ __all__ = [
     "load_events",
     "load_mission",
     "minutes",
+    "mission_model",
     "model_name",
     "optimize_files",
     "output_format",
@@ -75,6 +90,7 @@ __all__ = [
     "plan_text",
     "planning_model",
     "render",
+    "render_model",
     "replan",
     "show",
     "summary",

@@ -12,7 +12,7 @@ from toolchain import mission as mission_io
 from toolchain.diagnostics import Diagnostic, HanmlError, fail
 from toolchain.files import check_targets, one_line, write_files
 from toolchain.mission import Mission
-from toolchain.pipeline.planning import model_name, rendered
+from toolchain.pipeline.planning import ModelChoice, mission_model, model_name, rendered
 from toolchain.pipeline.sources import (
     load_events,
     load_mission,
@@ -29,6 +29,14 @@ def _render_protected(path: Path) -> str | None:
     if not state.edited:
         return None
     return "was edited by hand" if state.rendered else "was not made by hanml render"
+
+
+def render_model(mission_path: str | Path, model: str | None) -> ModelChoice:
+    """The model ``render`` writes for a mission: ``model`` if given, else the default
+    (:func:`toolchain.pipeline.planning.mission_model`, with its note when it falls back)."""
+    if model is not None:
+        return ModelChoice(model_name(model))
+    return mission_model(load_mission(mission_path), None, "rendered")
 
 
 def render(

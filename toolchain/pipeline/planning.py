@@ -27,6 +27,15 @@ if TYPE_CHECKING:  # unified_planning is imported only when solving
     from toolchain.validate.minimal import Removal
 
 PLAN_FORMATS = ("text", "json", "raw", "ipc")
+DEFAULT_MODEL = "route"
+"""A mission's model when ``--model`` is not given: the route model (docs/model.md, "The
+route model"), the fastest and the only one with certified verdicts on missions of the
+challenge's size ..."""
+FALLBACK_MODEL = "optimized"
+"""... and the paper's optimized model where the route model cannot plan the mission
+(:func:`toolchain.routes.choose.unsupported`), with a note that says why. It is also the
+model a plan file that names none is checked against (``validate``): it reads the objective
+as a final condition, so it judges a plan without a decomposition completely."""
 MINIMAL_CHECK_LIMIT = 40
 """``validate`` on planning files checks minimality up to this many actions (each removal
 is a full validation; missions are always checked)."""
@@ -76,17 +85,48 @@ def model_name(model: str) -> ModelName:
     raise HanmlError(f"unknown model {model!r} (choose {', '.join(MODELS[:-1])} or {MODELS[-1]})")
 
 
-def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str, Model]:
+@dataclass(frozen=True)
+class ModelChoice:
+    """The model a mission is planned (or rendered) with, and why when it is not the one
+    asked for."""
+
+    name: str
+    note: str | None = None
+
+
+def mission_model(mission: Mission, model: str | None, done: str = "planned") -> ModelChoice:
+    """``model`` if given (checked), else :data:`DEFAULT_MODEL`, or :data:`FALLBACK_MODEL`
+    with a one-line note (``route model: <reason>; planned with the optimized model``) when
+    the route model cannot plan the mission."""
+    if model is not None:
+        return ModelChoice(model_name(model))
+    from toolchain.routes.choose import unsupported
+
+    why = unsupported(mission)
+    if why is None:
+        return ModelChoice(DEFAULT_MODEL)
+    return ModelChoice(
+        FALLBACK_MODEL, f"{DEFAULT_MODEL} model: {why}; {done} with the {FALLBACK_MODEL} model"
+    )
+
+
+def rendered(
+    mission: Mission, mission_path: Path, model: str, symmetry: bool = True
+) -> tuple[str, str, Model]:
     """A mission rendered with ``model`` (a known one): the domain's and the problem's text,
-    and their checked model (a problem in it is a template bug).
+    and their checked model (a problem in it is a template bug). ``symmetry`` False: the
+    route model without its symmetry breaking (every robot may meet every need it can), the
+    judge of plans, whoever made them (``validate``: an operator may give a job to an
+    identical robot).
 
     The same mission, model and hanml give the same result: it is kept in the cache
     (:mod:`toolchain.cache`, keyed on the mission's content), and a run that finds it there
     neither renders, nor parses, nor checks again (the route model is rendered each time)."""
     if model == "route":
         from toolchain.pipeline.routing import rendered_route
+        from toolchain.routes.choose import choose
 
-        return rendered_route(mission, mission_path)
+        return rendered_route(mission, mission_path, choose(mission, symmetry=symmetry))
     from toolchain.cache import cached
     from toolchain.render import DOMAINS
 
@@ -119,14 +159,15 @@ def rendered(mission: Mission, mission_path: Path, model: str) -> tuple[str, str
 
 
 def planning_model(
-    inputs: Sequence[str | Path], model: str = "optimized"
+    inputs: Sequence[str | Path], model: str = FALLBACK_MODEL, symmetry: bool = True
 ) -> tuple[Model, str, Mission | None]:
-    """The checked model to plan: a mission rendered in memory, or planning files."""
+    """The checked model to plan: a mission rendered in memory (``symmetry``: see
+    :func:`rendered`), or planning files."""
     paths = [Path(p) for p in inputs]
     if len(paths) == 1 and paths[0].suffix.lower() == ".toml":
         model_name(model)
         mission = load_mission(paths[0])
-        checked = rendered(mission, paths[0], model)[2]
+        checked = rendered(mission, paths[0], model, symmetry)[2]
         return checked, f"{mission.name}, {model} model", mission
     if any(p.suffix.lower() == ".toml" for p in paths):
         raise HanmlError("plan takes one mission (.toml), or planning files (domain, problem)")
@@ -136,7 +177,7 @@ def planning_model(
 def plan(
     inputs: Sequence[str | Path],
     *,
-    model: str = "optimized",
+    model: str | None = None,
     mode: str = "anytime",
     timeout: float | None = None,
     max_depth: int | None = None,
@@ -147,6 +188,8 @@ def plan(
 ) -> PlanJob:
     """Render (for a mission), convert, solve with Aries, validate and simplify.
 
+    For a mission, the model defaults to :func:`mission_model`'s choice (with ``optimize``:
+    the optimized model, a rewrite of planning files); for planning files it is unused.
     For a mission, the depth bound defaults to one chosen from the mission
     (:func:`toolchain.render.cohoma.depth_bound`); for planning files it is the user's.
     The time limit counts from ``started`` (``time.monotonic()``; default: now), reading and
@@ -165,6 +208,12 @@ def plan(
     from toolchain.validate.minimal import minimize
 
     started = time.monotonic() if started is None else started
+    note = None
+    if model is None:
+        model = FALLBACK_MODEL
+        if _mission_input(inputs) and not optimize:
+            choice = mission_model(load_mission(Path(inputs[0])), None)
+            model, note = choice.name, choice.note
     if model == "route" and _mission_input(inputs):
         from toolchain.pipeline.routing import route_job
 
@@ -215,6 +264,8 @@ def plan(
     info: dict[str, object] = {"status": result.status, "optimality": verdict}
     if mission is not None:
         info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
+    if note is not None:
+        info["note"] = note  # why the default model is not the route model
     info["validated"] = validation.valid
     if result.sequential:
         info["sequential"] = True  # a non-temporal problem: the i-th action at time i
@@ -355,8 +406,8 @@ def validate_plan(
     from toolchain.validate.minimal import removable
 
     document = read_plan(plan_path)
-    chosen = model or document.model or "optimized"
-    checked, title, mission = planning_model(inputs, chosen)
+    chosen = model or document.model or FALLBACK_MODEL
+    checked, title, mission = planning_model(inputs, chosen, symmetry=False)
     unit = document.time_unit(mission.units.time if mission is not None else None)
     plan_ = document.plan
     notes = list(document.notes)

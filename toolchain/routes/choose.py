@@ -58,14 +58,8 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     all meet."""
     started = time.perf_counter()
     cap = MODEL_ROUTES if cap is None else cap
-    problem = RouteProblem(mission)
-    if not problem.groups:
-        raise HanmlError(
-            "the route model plans the journeys of human groups: this mission's objective "
-            "names none",
-            exit_code=1,
-        )
     refuse_unsupported(mission)
+    problem = RouteProblem(mission)
     bounds = Bounds(problem)
     quick = [candidates(bounds, g, None, ROUTES_TRIED, tight=False) for g in problem.groups]
     for c in quick:
@@ -97,27 +91,33 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     return Choice(problem, bounds, selection, schedule, seconds, symmetry)
 
 
-def refuse_unsupported(mission: Mission) -> None:
-    """What the route model does not plan, refused (exit 1) rather than planned wrong: a
-    robot with a place to reach in the objective (the model moves robots only for the
-    humans' needs), and several unsecured obstacles at one place (securing any one of them
-    clears it, a choice the model does not make)."""
+def unsupported(mission: Mission) -> str | None:
+    """Why the route model cannot plan ``mission`` (None: it can): the objective names no
+    human group, a robot has a place to reach in the objective (the model moves robots only
+    for the humans' needs), or several unsecured obstacles share a place (securing any one
+    of them clears it, a choice the model does not make)."""
     robots = [g.vehicle for g in mission.objective if mission.kind_of(g.vehicle).robot]
+    if len(robots) == len(mission.objective):
+        return "the objective names no human group"
     if robots:
-        raise HanmlError(
-            f"the route model plans the humans' journeys only; the objective also sends "
-            f"{', '.join(robots)} somewhere: use --model optimized",
-            exit_code=1,
-        )
+        return f"the objective also sends {', '.join(robots)} somewhere"
     seen: dict[str, str] = {}
     for o in mission.unsecured_obstacles:
         if o.at in seen:
-            raise HanmlError(
-                f"the route model takes one unsecured obstacle per place; {o.at} has "
-                f"{seen[o.at]} and {o.name}: use --model optimized",
-                exit_code=1,
-            )
+            return f"{o.at} has several unsecured obstacles ({seen[o.at]} and {o.name})"
         seen[o.at] = o.name
+    return None
+
+
+def refuse_unsupported(mission: Mission) -> None:
+    """What the route model does not plan (:func:`unsupported`), refused (exit 1) rather than
+    planned wrong."""
+    why = unsupported(mission)
+    if why is not None:
+        raise HanmlError(
+            f"the route model cannot plan this mission: {why}; use --model optimized",
+            exit_code=1,
+        )
 
 
 def _no_route(problem: RouteProblem, bounds: Bounds, group: Group, closed: bool) -> HanmlError:
