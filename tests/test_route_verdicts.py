@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from tests.conftest import ROOT
 from tests.route_oracle import optimum
-from tests.test_routes import BOTH_AT, MISSIONS, tiny
+from tests.test_routes import BOTH_AT, MISSIONS, tiny, tiny_scatter
 from toolchain import pipeline
 from toolchain.cli import app
 from toolchain.diagnostics import HanmlError
@@ -174,3 +174,20 @@ def test_symmetry_breaking_keeps_the_optimum() -> None:
         assert run.plan.makespan == best and run.validation.valid
         assert run.verdict.kind == "optimal", (symmetry, run.verdict)
         assert "Aries proved" in run.verdict.certificate
+
+
+# bench/scatter.py's small arenas whose bounds fall short of the brute force's optimum
+SCATTER_GAPS = [(5, 1), (5, 3), (6, 0), (6, 1), (6, 2), (6, 10)]
+
+
+@pytest.mark.aries
+@pytest.mark.parametrize(("places", "seed"), SCATTER_GAPS)
+def test_scatter_verdicts_are_true(places: int, seed: int) -> None:
+    mission = tiny_scatter(places, seed)
+    best = optimum(mission)
+    run = plan_route(mission, "scatter", mode="optimal", timeout=60)
+    assert run.validation.valid
+    assert run.verdict.lower_bound <= best <= run.plan.makespan
+    if run.verdict.kind != "best found":  # a proof must be right
+        assert run.plan.makespan == best, run.verdict
+    assert run.verdict.kind == "optimal", run.verdict  # measured: Aries proves each

@@ -10,6 +10,7 @@ from fractions import Fraction
 import pytest
 
 from bench.arena import arena
+from bench.scatter import scatter
 from tests.route_oracle import optimum
 from toolchain.diagnostics import HanmlError
 from toolchain.mission import Mission, parse_mission
@@ -191,3 +192,74 @@ def test_no_plan_exists_when_no_robot_can_explore_by_ground() -> None:
         choose(mission)
     assert caught.value.exit_code == 4
     assert "no plan exists" in str(caught.value) and "explore A–B (ground)" in str(caught.value)
+
+
+# bench/scatter.py's arenas (random points, Gabriel edges, robots as slow as the humans or
+# slower), small enough for the brute force; the bounds fall short of the optimum on some
+SCATTER_TINY = [(5, s) for s in (1, 2, 3, 4, 6, 8, 9, 10, 11)] + [(6, s) for s in (0, 1, 2, 10)]
+
+
+def tiny_scatter(places: int, seed: int) -> Mission:
+    return scatter(places, uavs=1, ugvs=1, traps=1, groups=1, explored=0.5, seed=seed)
+
+
+@pytest.mark.parametrize(("places", "seed"), SCATTER_TINY)
+def test_scatter_bounds_are_below_the_optimum_and_first_plans_above(places: int, seed: int) -> None:
+    mission = tiny_scatter(places, seed)
+    best = optimum(mission)
+    choice = choose(mission)
+    assert choice.lower_bound <= best <= choice.schedule.makespan
+    _, _, model = rendered_route(mission, "scatter", choice)
+    plan = plan_of(choice.selection, choice.schedule)
+    report = check_plan(model, plan, minutes_per_unit=mission.units.time)
+    assert report.valid, [v.message for v in report.violations]
+
+
+@pytest.mark.parametrize(
+    ("spec", "seeds"),
+    [
+        (dict(places=12, uavs=1, ugvs=2, traps=2), range(4)),
+        (dict(places=24, uavs=2, ugvs=3, traps=3, groups=2), range(3)),
+        (dict(places=36, uavs=3, ugvs=6, traps=4), range(2)),
+    ],
+)
+def test_first_plans_of_scatter_arenas_are_valid(spec: dict, seeds: range) -> None:
+    for seed in seeds:
+        mission = scatter(seed=seed, **spec)
+        choice = choose(mission)
+        _, _, model = rendered_route(mission, "scatter", choice)
+        plan = plan_of(choice.selection, choice.schedule)
+        report = check_plan(model, plan, minutes_per_unit=mission.units.time)
+        assert report.valid, (seed, [v.message for v in report.violations[:3]])
+        assert choice.lower_bound <= plan.makespan
+
+
+def test_the_first_plan_and_its_routes_do_not_depend_on_the_clock(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The local search is bounded by work: the same mission gives the same schedule and the
+    same rendered model, however slow the machine (here: a clock that races ahead)."""
+    import time
+
+    mission = scatter(36, seed=1)
+    first = choose(mission)
+    ticks = iter(range(0, 10**9, 1000))
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(ticks)))
+    second = choose(mission)
+    assert first.schedule == second.schedule
+    assert first.selection.groups == second.selection.groups
+    assert rendered_route(mission, "m", first)[1] == rendered_route(mission, "m", second)[1]
+
+
+def test_the_iterated_local_search_keeps_or_improves_the_greedy_schedule() -> None:
+    from toolchain.routes.heuristic import first_schedules
+    from toolchain.routes.improve import improve
+
+    mission = scatter(36, seed=3)
+    bounds = Bounds(RouteProblem(mission))
+    quick = [candidates(bounds, g, None, 24, tight=False) for g in bounds.problem.groups]
+    greedy = first_schedules(bounds, quick)[0]
+    descent = improve(bounds, greedy, 20_000, kicks=False)
+    kicked = improve(bounds, greedy, 20_000)
+    assert kicked.makespan <= descent.makespan <= greedy.makespan
+    assert kicked.makespan < greedy.makespan  # measured: 139.6, 138.6 by descent, 127.8

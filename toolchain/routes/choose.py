@@ -22,8 +22,10 @@ from toolchain.routes.symmetry import Symmetry, need_order
 MODEL_ROUTES = 50
 """At most this many routes per group in the rendered model (the best bounds first)."""
 
-IMPROVE_SECONDS = 0.3
-"""The local search's time on the first schedules (toolchain.routes.improve)..."""
+IMPROVE_BUDGET = 15_000
+"""The iterated local search's work (toolchain.routes.improve, seeded random kicks) on each
+of the first schedules, in schedules evaluated: a budget of work, not of time, so the
+routes chosen and the model rendered are the same on every machine and at every load..."""
 
 IMPROVED = 3
 """... the greedy schedules of the best this many route choices."""
@@ -70,8 +72,7 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     floor = max(b for c in quick if (b := c.best_bound) is not None)  # cheap bounds
     tries = greedy[:IMPROVED]
     schedule = min(
-        (improve(bounds, s, IMPROVE_SECONDS / len(tries), floor) for s in tries),
-        key=lambda s: s.makespan,
+        (improve(bounds, s, IMPROVE_BUDGET, floor) for s in tries), key=lambda s: s.makespan
     )
     kept = []
     used = []  # the schedule's routes, as the selection holds them (with their tight bound)

@@ -2,11 +2,16 @@
 follows (each robot as early as it can, the humans as soon as their hop's needs are met), so
 the search moves one job at a time: to another place in its robot's sequence, to another
 robot, or done from the other end of its edge. A change is kept when the makespan drops, or
-stays and the walks end sooner in sum. Times are integer ticks."""
+stays and the walks end sooner in sum. Times are integer ticks.
+
+The search is bounded by work, not by time: at most a given number of schedules are
+evaluated, so the same mission gives the same schedule on any machine, at any load (the
+route set, the model rendered from it and ``hanml validate``'s re-rendering depend on it)."""
 
 from __future__ import annotations
 
-import time
+import math
+import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -15,11 +20,19 @@ from toolchain.routes.bounds import Bounds
 from toolchain.routes.problem import TICKS, Explore, Need
 from toolchain.routes.schedule import Job, Schedule, Walk
 
+KICKED = 3
+"""Jobs moved at random by each kick of the iterated local search."""
+
+KICK_SEED = 1
+"""The kicks' random generator is seeded: the same search on every run."""
+
 
 @dataclass(frozen=True)
 class _Task:
-    """A job as the search sees it: the need, where it starts and ends, how long (ticks)."""
+    """A job as the search sees it: the need (and its number), where it starts and ends,
+    how long (ticks)."""
 
+    key: int
     need: Need
     at: str
     to: str
@@ -33,22 +46,43 @@ class _Search:
         self.routes = schedule.routes
         self.robots = problem.robots
         self.index = {r.name: i for i, r in enumerate(self.robots)}
+        self.keys: dict[Need, int] = {}
+        for job in schedule.jobs:
+            self.keys.setdefault(job.need, len(self.keys))
         self.sequences: list[list[_Task]] = [[] for _ in self.robots]
         self.remote: dict[Need, Job] = {}
+        self.fixed = [0] * len(self.keys)  # the ends of the securings from a distance
         for job in sorted(schedule.jobs, key=lambda j: j.start):
+            key = self.keys[job.need]
             if problem.occupies(job.need):
-                task = _Task(job.need, job.at, job.to, TICKS * job.minutes)
+                task = _Task(key, job.need, job.at, job.to, TICKS * job.minutes)
                 self.sequences[self.index[job.robot]].append(task)
             else:
                 self.remote[job.need] = job
+                self.fixed[key] = int(TICKS * job.end)
+        # each route as (walk ticks, the numbers of its needs) per hop
+        self.walks = [
+            [(TICKS * hop.walk, tuple(self.keys[n] for n in hop.needs)) for hop in route.hops]
+            for route in self.routes
+        ]
+        self._moves: dict[tuple[int, str, str], int | None] = {}
         self.ends: list[list[int]] = [self._run(i, s) for i, s in enumerate(self.sequences)]
-        self._options: dict[tuple[Need, int], list[_Task]] = {}
+        self._options: dict[tuple[int, int], list[_Task]] = {}
+        self.budget = 0
+        """Schedules left to evaluate; the search stops when it runs out."""
+
+    @property
+    def spent(self) -> bool:
+        return self.budget <= 0
 
     # ------------------------------------------------------------------ evaluation
 
     def _move(self, robot: int, a: str, b: str) -> int | None:
-        minutes = self.problem.move(self.problem.kind(self.robots[robot]), a, b)
-        return None if minutes is None else TICKS * minutes
+        key = (robot, a, b)
+        if key not in self._moves:
+            minutes = self.problem.move(self.problem.kind(self.robots[robot]), a, b)
+            self._moves[key] = None if minutes is None else TICKS * minutes
+        return self._moves[key]
 
     def _run(self, robot: int, sequence: Sequence[_Task]) -> list[int]:
         """The end tick of each job of a robot's sequence (empty if a move is impossible)."""
@@ -66,22 +100,22 @@ class _Search:
         return out
 
     def score(self, sequences: list[list[_Task]], ends: list[list[int]]) -> tuple[int, int]:
-        """(makespan, sum of the walks' ends), in ticks."""
-        done: dict[Need, int] = {}
+        """(makespan, sum of the walks' ends), in ticks; one unit of the budget."""
+        self.budget -= 1
+        done = list(self.fixed)
         for sequence, times in zip(sequences, ends, strict=True):
             for task, end in zip(sequence, times, strict=True):
-                done[task.need] = end
-        for need, job in self.remote.items():
-            done[need] = int(TICKS * job.end)
-        makespan = max(done.values(), default=0)
+                done[task.key] = end
+        makespan = max(done, default=0)
         total = 0
-        for route in self.routes:
-            arrived = 0
-            for i, hop in enumerate(route.hops):
-                start = arrived if i == 0 else arrived + 1
-                for need in hop.needs:
-                    start = max(start, done[need] + 1)
-                arrived = start + TICKS * hop.walk
+        for hops in self.walks:
+            arrived = -1  # the first walk may start at 0
+            for walk, needs in hops:
+                start = arrived + 1
+                for key in needs:
+                    if done[key] >= start:
+                        start = done[key] + 1
+                arrived = start + walk
                 total += arrived
             makespan = max(makespan, arrived)
         return makespan, total
@@ -90,7 +124,7 @@ class _Search:
 
     def options(self, task: _Task, robot: int) -> list[_Task]:
         """The ways ``robot`` can do ``task``'s need (both ends of an edge)."""
-        key = (task.need, robot)
+        key = (task.key, robot)
         if key not in self._options:
             need, r = task.need, self.robots[robot]
             out: list[_Task] = []
@@ -99,21 +133,21 @@ class _Search:
                 if isinstance(need, Explore):
                     length = TICKS * self.problem.mission.explore_duration(kind, need.edge)
                     a, b = need.edge.ends
-                    out = [_Task(need, a, b, length), _Task(need, b, a, length)]
+                    out = [_Task(task.key, need, a, b, length), _Task(task.key, need, b, a, length)]
                 else:
                     length = TICKS * self.problem.secure_minutes(need.obstacle)
-                    out = [_Task(need, need.obstacle.at, need.obstacle.at, length)]
+                    out = [_Task(task.key, need, need.obstacle.at, need.obstacle.at, length)]
             self._options[key] = out
         return self._options[key]
 
-    def step(self, deadline: float) -> bool:
+    def step(self) -> bool:
         """One pass over every job, keeping the best change for each; False if none helped."""
-        improved = self._swaps(deadline)
+        improved = self._swaps()
         best = self.score(self.sequences, self.ends)
         for source in range(len(self.robots)):
             position = 0
             while position < len(self.sequences[source]):
-                if time.monotonic() > deadline:
+                if self.spent:
                     return improved
                 task = self.sequences[source][position]
                 rest = self.sequences[source][:position] + self.sequences[source][position + 1 :]
@@ -129,13 +163,13 @@ class _Search:
                 improved = True
         return improved
 
-    def _swaps(self, deadline: float) -> bool:
+    def _swaps(self) -> bool:
         """Two jobs next to each other in a sequence exchanged, each done from either end."""
         best = self.score(self.sequences, self.ends)
         improved = False
         for robot, sequence in enumerate(self.sequences):
             for i in range(len(sequence) - 1):
-                if time.monotonic() > deadline:
+                if self.spent:
                     return improved
                 first, second = self.sequences[robot][i], self.sequences[robot][i + 1]
                 for a in self.options(second, robot):
@@ -172,6 +206,30 @@ class _Search:
                     if score < best:
                         best, found = score, (score, target, sequence)
         return found
+
+    def kick(self, rng: random.Random, count: int) -> None:
+        """``count`` jobs, drawn at random, each moved to a random place of a random able
+        robot's sequence (done from a random end of its edge)."""
+        for _ in range(count):
+            busy = [i for i, sequence in enumerate(self.sequences) if sequence]
+            if not busy:
+                return
+            source = rng.choice(busy)
+            position = rng.randrange(len(self.sequences[source]))
+            task = self.sequences[source].pop(position)
+            self.ends[source] = self._run(source, self.sequences[source])
+            ways = [(r, o) for r in range(len(self.robots)) for o in self.options(task, r)]
+            rng.shuffle(ways)
+            for target, option in ways:
+                trial = list(self.sequences[target])
+                trial.insert(rng.randrange(len(trial) + 1), option)
+                trial_ends = self._run(target, trial)
+                if trial_ends:
+                    self.sequences[target], self.ends[target] = trial, trial_ends
+                    break
+            else:  # nowhere else: back where it was
+                self.sequences[source].insert(position, task)
+                self.ends[source] = self._run(source, self.sequences[source])
 
     # ------------------------------------------------------------------ the result
 
@@ -221,16 +279,40 @@ def _time(ticks: int) -> Fraction:
 
 
 def improve(
-    bounds: Bounds, schedule: Schedule, seconds: float, target: Fraction | None = None
+    bounds: Bounds,
+    schedule: Schedule,
+    budget: int,
+    target: Fraction | None = None,
+    kicks: bool = True,
 ) -> Schedule:
-    """A schedule at least as good as ``schedule`` on the same routes, by local search for
-    at most ``seconds`` (or until the makespan reaches ``target``, a lower bound)."""
-    deadline = time.monotonic() + seconds
+    """A schedule at least as good as ``schedule`` on the same routes, by local search
+    evaluating at most about ``budget`` schedules (or until the makespan reaches ``target``,
+    a lower bound). With ``kicks``, an iterated local search: from the best schedule so far,
+    a few jobs are moved at random (a seeded generator) and the search descends again.
+    Deterministic: no clock is read."""
     search = _Search(bounds, schedule)
-    while time.monotonic() < deadline:
-        if target is not None and _time(search.score(search.sequences, search.ends)[0]) <= target:
-            break
-        if not search.step(deadline):
-            break
+    search.budget = budget
+    goal = None if target is None else math.ceil(TICKS * target)
+
+    def descend() -> tuple[int, int]:
+        score = search.score(search.sequences, search.ends)
+        while not search.spent and (goal is None or score[0] > goal):
+            if not search.step():
+                break
+            score = search.score(search.sequences, search.ends)
+        return score
+
+    best = descend()
+    kept = ([list(s) for s in search.sequences], [list(e) for e in search.ends])
+    rng = random.Random(KICK_SEED)
+    while kicks and not search.spent and (goal is None or best[0] > goal):
+        search.sequences = [list(s) for s in kept[0]]
+        search.ends = [list(e) for e in kept[1]]
+        search.kick(rng, KICKED)
+        found = descend()
+        if found < best:
+            best = found
+            kept = ([list(s) for s in search.sequences], [list(e) for e in search.ends])
+    search.sequences, search.ends = kept
     better = search.schedule()
     return better if better.makespan < schedule.makespan else schedule
