@@ -1,13 +1,24 @@
-"""The scale table of `make bench`: generated arenas (bench/arena.py) planned with each model,
-one solve at a time, each within a time limit. For every run: the time to the first plan,
-to the best plan and to the proof, the makespan, the lower bound and the gap, and whether
-the run hit its limit.
+"""The scale table of `make bench`: generated arenas planned with each model, one solve at
+a time, each within a time limit. For every run: the time to the first plan, to the best
+plan and to the proof, the makespan, the lower bound and the gap, and whether the run hit
+its limit.
 
-    python -m bench.scale [--limit S] [--models route,optimized] [--sizes 4x4,6x6] [--json]
+    python -m bench.scale [--limit S] [--paper-limit S] [--models route,route-nosym,...]
+                          [--sizes 6x6,8x8] [--families together,scatter] [--seeds 1,2,3] [--json]
 
-Two families of arenas: the fleet with the humans at the start, exploring as fast as it
-moves (the generator's defaults), and the fleet spread over the corners, exploring at 4 min
-per 100 m (slower than the humans walk), where the robots cannot simply keep ahead.
+Three families of arenas:
+
+* ``together`` (bench/arena.py): a perturbed grid, the fleet with the humans at the start,
+  exploring as fast as it moves;
+* ``spread-slow`` (bench/arena.py): the same grid, the fleet spread over the corners,
+  exploring at 4 min per 100 m (slower than the humans walk);
+* ``scatter`` (bench/scatter.py, designed apart): random points joined by their Gabriel
+  graph, as many places as the W×H grid, robots as slow as the humans or slower, 1–2 groups,
+  jammers; one arena per seed.
+
+Models: ``route`` (symmetry breaking on), ``route-nosym`` (the same without it: the
+ablation, measured in the same run), and the paper's ``optimized`` and ``natural`` (anytime
+at the mission's depth bound, their own ``--paper-limit``).
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from bench.arena import arena  # noqa: E402
 from bench.bench import machine  # noqa: E402
+from bench.scatter import scatter  # noqa: E402
 from toolchain.mission import Mission  # noqa: E402
 
 SIZES = {  # W×H: (UAVs, UGVs, traps)
@@ -36,8 +48,9 @@ SIZES = {  # W×H: (UAVs, UGVs, traps)
 FAMILIES = {
     "together": {},
     "spread-slow": {"spread": True, "explore_pace": Fraction(4)},
+    "scatter": None,  # bench/scatter.py
 }
-MODELS = ("route", "optimized", "natural")
+MODELS = ("route", "route-nosym", "optimized", "natural")
 
 
 @dataclass
@@ -66,12 +79,14 @@ def _load() -> float:
         return float(f.read().split()[0])
 
 
-def route_row(mission: Mission, name: str, family: str, limit: float) -> Row:
+def route_row(mission: Mission, name: str, family: str, limit: float, symmetry: bool = True) -> Row:
     from toolchain.pipeline.routing import plan_route
 
     started = time.monotonic()
     load = _load()
-    run = plan_route(mission, name, mode="optimal", timeout=limit, started=started)
+    run = plan_route(
+        mission, name, mode="optimal", timeout=limit, started=started, symmetry=symmetry
+    )
     verdict = run.verdict
     makespan = float(run.plan.makespan)
     best = run.first_seconds
@@ -85,7 +100,7 @@ def route_row(mission: Mission, name: str, family: str, limit: float) -> Row:
     return Row(
         name,
         family,
-        "route",
+        "route" if symmetry else "route-nosym",
         verdict.words(mission.units.time),
         makespan,
         float(verdict.lower_bound),
@@ -143,38 +158,97 @@ def paper_row(mission: Mission, name: str, family: str, model: str, limit: float
     )
 
 
+def arenas(sizes: str, families: str, seeds: str) -> list[tuple[str, str, Mission]]:
+    """(name, family, mission) for each size and family: the grid families at the first
+    seed, the scatter family at every seed."""
+    out = []
+    seed_list = [int(x) for x in seeds.split(",")]
+    for size in sizes.split(","):
+        width, height = (int(x) for x in size.split("x"))
+        uavs, ugvs, traps = SIZES.get(size, (3, 6, 4))
+        for family in families.split(","):
+            if FAMILIES[family] is None:
+                for seed in seed_list:
+                    mission = scatter(width * height, uavs=uavs, ugvs=ugvs, traps=traps, seed=seed)
+                    name = f"{width * height} places {uavs}+{ugvs} s{seed}"
+                    out.append((name, family, mission))
+                continue
+            mission = arena(
+                width, height, uavs=uavs, ugvs=ugvs, traps=traps, seed=seed_list[0],
+                **FAMILIES[family],  # type: ignore[arg-type]
+            )  # fmt: skip
+            out.append((f"{size} {uavs}+{ugvs}", family, mission))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--limit", type=float, default=60.0, help="seconds per run")
+    parser.add_argument("--limit", type=float, default=60.0, help="seconds per route run")
+    parser.add_argument("--paper-limit", type=float, default=30.0, help="per paper-model run")
     parser.add_argument("--models", default=",".join(MODELS))
-    parser.add_argument("--sizes", default=",".join(SIZES))
+    parser.add_argument("--sizes", default="6x6,8x8")
     parser.add_argument("--families", default=",".join(FAMILIES))
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seeds", default="1,2,3", help="the scatter family's; the grids' first")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     rows: list[Row] = []
-    for size in args.sizes.split(","):
-        width, height = (int(x) for x in size.split("x"))
-        uavs, ugvs, traps = SIZES.get(size, (3, 6, 4))
-        for family in args.families.split(","):
-            mission = arena(
-                width, height, uavs=uavs, ugvs=ugvs, traps=traps, seed=args.seed,
-                **FAMILIES[family],  # type: ignore[arg-type]
-            )  # fmt: skip
-            name = f"{size} {uavs}+{ugvs}"
-            for model in args.models.split(","):
-                if model == "route":
-                    row = route_row(mission, name, family, args.limit)
-                else:
-                    row = paper_row(mission, name, family, model, args.limit)
-                rows.append(row)
-                print(f"  {row}", file=sys.stderr, flush=True)
+    for name, family, mission in arenas(args.sizes, args.families, args.seeds):
+        for model in args.models.split(","):
+            if model in ("route", "route-nosym"):
+                row = route_row(mission, name, family, args.limit, model == "route")
+            else:
+                row = paper_row(mission, name, family, model, args.paper_limit)
+            rows.append(row)
+            print(f"  {row}", file=sys.stderr, flush=True)
     if args.json:
         found = [asdict(r) | {"gap": r.gap} for r in rows]
-        print(json.dumps({"machine": machine(), "limit_s": args.limit, "rows": found}, indent=2))
+        limits = {"limit_s": args.limit, "paper_limit_s": args.paper_limit}
+        print(json.dumps({"machine": machine(), **limits, "rows": found}, indent=2))
         return 0
-    print(table(rows, args.limit, args.seed))
+    print(table(rows, args.limit, args.paper_limit, args.seeds))
+    ablation = symmetry_table(rows)
+    if ablation:
+        print()
+        print(ablation)
     return 0
+
+
+def symmetry_table(rows: list[Row]) -> str:
+    """The route model with and without symmetry breaking, from the same run."""
+    pairs = []
+    for r in rows:
+        if r.model != "route":
+            continue
+        other = next(
+            (
+                o
+                for o in rows
+                if o.model == "route-nosym" and (o.arena, o.family) == (r.arena, r.family)
+            ),
+            None,
+        )
+        if other is not None:
+            pairs.append((r, other))
+    if not pairs:
+        return ""
+    lines = [
+        "symmetry breaking, on / off (same run; `—`: no proof or no Aries run):",
+        "",
+        "| arena | family | makespan on | makespan off | best plan on | best plan off "
+        "| proof on | proof off | verdict on | verdict off |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for on, off in pairs:
+        lines.append(
+            f"| {on.arena} | {on.family} | {_m(on.makespan)} | {_m(off.makespan)} | "
+            f"{_s(on.best)} | {_s(off.best)} | {_s(on.proof)} | {_s(off.proof)} | "
+            f"{_v(on)} | {_v(off)} |"
+        )
+    return "\n".join(lines)
+
+
+def _v(r: Row) -> str:
+    return r.verdict + (" (limit)" if r.limit_hit else "")
 
 
 def _s(value: float | None) -> str:
@@ -185,12 +259,13 @@ def _m(value: float | None) -> str:
     return "—" if value is None else f"{value:g}"
 
 
-def table(rows: list[Row], limit: float, seed: int) -> str:
+def table(rows: list[Row], limit: float, paper_limit: float, seeds: str) -> str:
     m = machine()
     lines = [
-        f"scale table, {m['date']}: {m['cores']} cores, {m['cpu']}; seed {seed}, "
-        f"{limit:g} s per run, one run at a time (makespans and bounds in minutes with Aries's "
-        "0.1 ticks, times from the start of planning, `(limit)`: the run hit its limit, "
+        f"scale table, {m['date']}: {m['cores']} cores, {m['cpu']}; seeds {seeds}, "
+        f"{limit:g} s per route run, {paper_limit:g} s per paper-model run, one run at a time "
+        "(makespans and bounds in minutes with Aries's 0.1 ticks, times from the start of "
+        "planning, `(limit)`: the run hit its limit, "
         "load: the 1-minute load average at its start)",
         "",
         "| arena | family | model | first plan | best plan | proof | makespan | lower bound "
@@ -199,7 +274,7 @@ def table(rows: list[Row], limit: float, seed: int) -> str:
     ]
     for r in rows:
         gap = "—" if r.gap is None else f"{100 * r.gap:.1f} %"
-        verdict = r.verdict + (" (limit)" if r.limit_hit else "")
+        verdict = _v(r)
         lines.append(
             f"| {r.arena} | {r.family} | {r.model} | {_s(r.first)} | {_s(r.best)} | "
             f"{_s(r.proof)} | {_m(r.makespan)} | {_m(r.lower_bound)} | {gap} | {verdict} | "
