@@ -1,8 +1,10 @@
 """A brute-force optimum for tiny missions, written apart from toolchain.routes: every simple
 route of every group, every assignment of what the walks need to the robots, in every
 order, each robot doing its jobs as early as it can (one shortest move before a job, one
-tick between dependent events, as Aries schedules them). Exponential: for a handful of
-needs only."""
+tick between dependent events, as Aries schedules them), then each robot of the objective
+moving to its place (one shortest move, one tick after its last job); every unsecured
+obstacle at a place secured before the humans walk to or from it. Exponential: for a
+handful of needs only."""
 
 from __future__ import annotations
 
@@ -26,9 +28,25 @@ def _moves(mission: Mission, kind: str) -> dict[str, dict[str, int]]:
 
 def optimum(mission: Mission) -> Fraction:
     """The smallest makespan, in time units with ticks, over the plans described above."""
-    blocking = {o.at: o for o in mission.unsecured_obstacles}
-    groups = [(g.vehicle, mission.vehicle(g.vehicle).at, g.at) for g in mission.objective]
+    at_place: dict[str, list] = {}  # type: ignore[type-arg]
+    for o in mission.unsecured_obstacles:
+        at_place.setdefault(o.at, []).append(o)
+    best = _optimum(mission, at_place)
+    assert best is not None, "no plan"
+    return best
+
+
+def _optimum(mission: Mission, blocking: dict) -> Fraction | None:  # type: ignore[type-arg]
+    """The optimum when every obstacle of ``blocking[place]`` must be secured before a walk
+    to or from the place."""
     robots = list(mission.robots)
+    kinds = {r.name: r.kind for r in robots}
+    groups = [
+        (g.vehicle, mission.vehicle(g.vehicle).at, g.at)
+        for g in mission.objective
+        if g.vehicle not in kinds
+    ]
+    goals = {g.vehicle: g.at for g in mission.objective if g.vehicle in kinds}
     moves = {k.name: _moves(mission, k.name) for k in mission.robot_kinds}
 
     def routes(who: str, start: str, goal: str) -> list[list[str]]:
@@ -52,15 +70,19 @@ def optimum(mission: Mission) -> Fraction:
                     if not mission.is_explored(edge, mode)  # type: ignore[arg-type]
                 ]
                 for place in (f, t) if i == 0 else (t,):
-                    if place in blocking:
-                        here.append(("secure", blocking[place]))
+                    here += [("secure", o) for o in blocking.get(place, ())]
                 per_hop.append(here)
                 needs += [n for n in here if n not in needs]
             hop_needs.append(per_hop)
-        for ends in _all_schedules(mission, robots, moves, needs):
-            if ends is None:
+        for found in _all_schedules(mission, robots, moves, needs):
+            if found is None:
                 continue
+            ends, state = found
             makespan = max(ends.values(), default=Fraction(0))
+            arrivals = [_arrival(moves[kinds[r]], *state[r], goal) for r, goal in goals.items()]
+            if None in arrivals:
+                continue
+            makespan = max([makespan, *arrivals])  # type: ignore[list-item]
             for (who, _, _), path, per_hop in zip(groups, chosen, hop_needs, strict=True):
                 time = Fraction(0)
                 for i, (f, t) in enumerate(itertools.pairwise(path)):
@@ -71,12 +93,20 @@ def optimum(mission: Mission) -> Fraction:
                 makespan = max(makespan, time)
             if best is None or makespan < best:
                 best = makespan
-    assert best is not None, "no plan"
     return best
 
 
+def _arrival(moves: dict, at: str, free: Fraction, goal: str) -> Fraction | None:  # type: ignore[type-arg]
+    """When a robot at ``at`` from ``free`` on reaches ``goal`` by one shortest move."""
+    if at == goal:
+        return Fraction(0)  # there already: its last job's end is counted
+    d = moves[at].get(goal)
+    return None if d is None else free + d
+
+
 def _all_schedules(mission, robots, moves, needs):  # type: ignore[no-untyped-def]
-    """The end time of every need, for every way of doing them (None for impossible ones)."""
+    """The end time of every need and where each robot is then, free from when, for every
+    way of doing them (None for impossible ones)."""
     occupying = []
     ends0: dict = {}
     for n in needs:
@@ -107,7 +137,7 @@ def _all_schedules(mission, robots, moves, needs):  # type: ignore[no-untyped-de
 
     def extend(left: list, ends: dict):  # type: ignore[no-untyped-def]
         if not left:
-            yield dict(ends)
+            yield dict(ends), dict(state)
             return
         for n in left:
             rest = [m for m in left if m is not n]

@@ -133,3 +133,25 @@ def test_render_writes_the_route_model_by_default(tmp_path: Path) -> None:
     assert "route.anml.j2" in (tmp_path / "domain.anml").read_text()
     checked = invoke("check", tmp_path / "domain.anml", tmp_path / "problem.anml")
     assert checked.exit_code == 0, checked.output
+
+
+@pytest.mark.aries
+def test_robots_of_the_objective_and_crowded_places_plan_by_default(tmp_path: Path) -> None:
+    from tests.test_route_verdicts import CROWDED, PARKED
+
+    for name, mission in (("parked", PARKED["uav1 back"]), ("crowded", CROWDED["two traps"])):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(to_toml(mission))
+        result = invoke("plan", path, "--json")
+        assert result.exit_code == 0, result.output
+        document = json.loads(result.stdout)
+        assert document["model"] == "route" and "note" not in document
+        assert document["verdict"] == "optimal" and document["validated"] is True
+        plan = tmp_path / f"{name}.json"
+        plan.write_text(result.stdout)
+        valid = invoke("validate", path, plan)
+        assert valid.exit_code == 0, valid.output
+    # the paper's models hold one obstacle per place, and say so
+    refused = invoke("plan", tmp_path / "crowded.toml", "--model", "optimized")
+    assert refused.exit_code == 1
+    assert "B holds 2 unsecured obstacles (t, u); the paper's models allow one" in refused.output

@@ -117,23 +117,88 @@ def test_the_verdict_is_in_the_text_and_the_json(tmp_path: Path) -> None:
 
 
 def test_what_the_route_model_does_not_plan_is_refused() -> None:
-    robot_goal = tiny(
-        '{ between = ["A", "B"], length = 2 }', BOTH_AT.format("A", "A"), 'H = "B"\nuav1 = "B"'
+    robots_only = tiny(
+        '{ between = ["A", "B"], length = 2 }', BOTH_AT.format("A", "A"), 'uav1 = "B"'
     )
     with pytest.raises(HanmlError) as caught:
-        choose(robot_goal)
-    assert caught.value.exit_code == 1 and "uav1" in str(caught.value)
-    two_at_b = tiny(
-        '{ between = ["A", "B"], length = 2 }',
-        BOTH_AT.format("A", "A"),
-        'H = "B"',
-        obstacles='{ name = "t", type = "Trap", at = "B" }, '
-        '{ name = "u", type = "Trap", at = "B" }',
-    )
-    with pytest.raises(HanmlError) as caught:
-        choose(two_at_b)
+        choose(robots_only)
     assert caught.value.exit_code == 1
-    assert "B has several unsecured obstacles (t and u)" in str(caught.value)
+    assert "the objective names no human group; use --model optimized" in str(caught.value)
+
+
+LINE_AB_BC = '{ between = ["A", "B"], length = 2 }, { between = ["B", "C"], length = 2 }'
+# robots with a place in the objective: uav1 must end far away at D (its way there bounds
+# the makespan, Aries proves the rest); ugv1 back at A and uav1 at D, with humans as fast
+# as the robots; uav1 back at A, which the humans' bound already covers
+PARKED = {
+    "uav1 to D": tiny(
+        LINE_AB_BC + ', { between = ["A", "D"], length = 20 }',
+        BOTH_AT.format("A", "A"),
+        'H = "C"\nuav1 = "D"',
+        ground_done=True,
+    ),
+    "both parked": tiny(
+        LINE_AB_BC + ', { between = ["C", "D"], length = 3 }',
+        BOTH_AT.format("A", "C"),
+        'H = "C"\nugv1 = "D"\nuav1 = "A"',
+        pace=1,
+    ),
+    "uav1 back": tiny(LINE_AB_BC, BOTH_AT.format("A", "A"), 'H = "C"\nuav1 = "A"'),
+}
+TWO_TRAPS = '{ name = "t", type = "Trap", at = "B" }, { name = "u", type = "Trap", at = "B" }'
+# several unsecured obstacles at B: two traps, or a trap and a jammer; every one secured
+# before the humans walk through, a robot securing one at a time
+CROWDED = {
+    "two traps": tiny(
+        LINE_AB_BC,
+        BOTH_AT.format("A", "C"),
+        'H = "C"',
+        obstacles=TWO_TRAPS,
+    ),
+    "trap and jammer, one UAV": tiny(
+        LINE_AB_BC,
+        '{ name = "H", kind = "Humans", at = "A" }, { name = "uav1", kind = "UAV", at = "C" }',
+        'H = "C"',
+        ground_done=True,
+        obstacles='{ name = "t", type = "Trap", at = "B" }, '
+        '{ name = "j", type = "Jammer", at = "B" }',
+    ),
+}
+
+
+@pytest.mark.aries
+@pytest.mark.parametrize("name", [*PARKED, *CROWDED])
+def test_robots_of_the_objective_and_crowded_places_plan_at_the_optimum(name: str) -> None:
+    mission = {**PARKED, **CROWDED}[name]
+    run = plan_route(mission, name, mode="optimal", timeout=60)
+    assert run.validation.valid
+    assert run.plan.makespan == optimum(mission)  # the brute force, written apart
+    assert run.verdict.kind == "optimal"
+    for robot, place in ((g.vehicle, g.at) for g in mission.objective if g.vehicle != "H"):
+        moves = [a for a in run.plan.actions if robot in a.arguments[:1]]
+        last = max(moves, key=lambda a: a.start + a.duration)
+        assert last.arguments[-1] == place or last.name.startswith("secure_"), last
+    secured = {a.arguments[1] for a in run.plan.actions if a.name.startswith("secure_")}
+    assert secured == {o.name for o in mission.unsecured_obstacles}
+
+
+@pytest.mark.aries
+def test_one_robot_secures_one_obstacle_at_a_time() -> None:
+    """Alone at B with two traps, the UAV secures them one after the other: the route model
+    holds its position while it secures (several obstacles at one place)."""
+    mission = tiny(
+        LINE_AB_BC,
+        '{ name = "H", kind = "Humans", at = "A" }, { name = "uav1", kind = "UAV", at = "B" }',
+        'H = "C"',
+        ground_done=True,
+        obstacles=TWO_TRAPS,
+    )
+    run = plan_route(mission, "alone", mode="optimal", timeout=60)
+    assert run.validation.valid and run.plan.makespan == optimum(mission)
+    first, second = sorted(
+        (a for a in run.plan.actions if a.name == "secure_Trap"), key=lambda a: a.start
+    )
+    assert first.start + first.duration < second.start
 
 
 # two identical UAVs at D, on the line A–B–E–D–C (the symmetry breaking restricts the first

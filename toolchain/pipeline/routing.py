@@ -230,7 +230,7 @@ def _search(
     (a deadline that keeps that plan: Aries proves its own optimum, see ``with_deadline``).
     A crash of Aries before any plan of its own leaves the first plan standing (None)."""
     from toolchain.diagnostics import HanmlError
-    from toolchain.routes.selection import group_label
+    from toolchain.routes.selection import group_label, park_label
     from toolchain.solve import DEFAULT_TIMEOUT, EXIT_CRASH, solve
 
     def improved(makespan: Fraction, elapsed: float) -> None:
@@ -238,6 +238,7 @@ def _search(
             on_plan(makespan, max(elapsed, first_seconds))
 
     labels = [group_label(c.group) for c in choice.selection.groups]
+    labels += [park_label(robot) for robot in choice.problem.goals]
     try:
         return solve(
             with_deadline(model, labels, math.ceil(upper)),
@@ -267,16 +268,13 @@ def decide(
     """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts"); ``ran``: Aries was
     started (``result`` None then: it crashed before a plan of its own)."""
     selection = choice.selection
-    lower = selection.lower_bound()
+    lower = choice.lower_bound
     routes = sum(len(c.routes) for c in selection.groups)
     if lower >= makespan:
-        return Verdict(
-            "optimal",
-            makespan,
-            makespan,
-            routes,
-            "no route of the humans can end sooner, whatever the robots do (route bounds)",
-        )
+        why = "no route of the humans can end sooner, whatever the robots do (route bounds)"
+        if choice.parking > selection.lower_bound():
+            why = "no robot of the objective can reach its place sooner (its fastest way)"
+        return Verdict("optimal", makespan, makespan, routes, why)
     proven = (
         result is not None
         and choice.problem.moves_only

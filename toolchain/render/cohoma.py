@@ -64,7 +64,19 @@ def domain_context(mission: Mission, tight: tuple[str, ...] = ()) -> dict[str, A
         "has_remote": any(not t.on_site for t in mission.obstacle_types),
         "has_on_site": any(t.on_site for t in mission.obstacle_types),
         "tight": tight,
+        "crowded": bool(crowded(mission)),
     }
+
+
+def crowded(mission: Mission) -> dict[str, list[str]]:
+    """The places that hold several unsecured obstacles, and their names. The paper's models
+    refuse them (one ``clear(l)`` per place: securing one obstacle would clear it); the route
+    model plans them, every obstacle secured, and then holds a robot's position while it
+    secures on site, so that it secures one at a time (docs/model.md, "The route model")."""
+    at: dict[str, list[str]] = defaultdict(list)
+    for o in mission.unsecured_obstacles:
+        at[o.at].append(o.name)
+    return {place: names for place, names in at.items() if len(names) > 1}
 
 
 def worth_exploring(mission: Mission, edge: Edge, mode: str) -> bool:
@@ -96,16 +108,12 @@ def objects_by_type(mission: Mission) -> dict[str, list[str]]:
 def problem_context(
     mission: Mission, model: ModelName, tight: tuple[str, ...] = ()
 ) -> dict[str, Any]:
-    crowded = defaultdict(list)
-    for o in mission.unsecured_obstacles:
-        crowded[o.at].append(o.name)
-    for location, names in crowded.items():
-        if len(names) > 1:
-            raise HanmlError(
-                f"{mission.file or mission.name}: {location} holds {len(names)} unsecured "
-                f"obstacles ({', '.join(names)}); the CoHoMa templates allow one per location: "
-                "secure or merge them"
-            )
+    for location, names in crowded(mission).items():
+        raise HanmlError(
+            f"{mission.file or mission.name}: {location} holds {len(names)} unsecured "
+            f"obstacles ({', '.join(names)}); the paper's models allow one per location: "
+            "secure or merge them, or plan with the route model (the default)"
+        )
     objects = objects_by_type(mission)
 
     path: list[Fact] = []

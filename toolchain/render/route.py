@@ -10,7 +10,7 @@ from toolchain.mission import Mission
 from toolchain.render.cohoma import Fact, domain_context, objects_by_type
 from toolchain.routes.choose import Choice
 from toolchain.routes.problem import Explore, Secure
-from toolchain.routes.selection import Selection, group_label, layout, need_task
+from toolchain.routes.selection import Selection, group_label, layout, need_task, park_label
 from toolchain.routes.symmetry import Symmetry, need_order
 
 
@@ -60,8 +60,10 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
     for r in problem.robots:
         kind = problem.kind(r)
         targets = sorted(sites[r.name], key=order.__getitem__)
+        goal = problem.goals.get(r.name)  # its last move: from anywhere it may be
+        places = sorted({*targets, goal} if goal is not None else targets, key=order.__getitem__)
         for a in sorted({r.at, *targets}, key=order.__getitem__):
-            for b in targets:
+            for b in places:
                 minutes = problem.move(kind, a, b)
                 if a != b and minutes is not None:
                     path.append(Fact("path", (r.name, a, b)))
@@ -89,7 +91,8 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
             if frozenset(edge.ends) in walked:
                 for f, t in (edge.ends, edge.ends[::-1]):
                     initial.append(Fact(f"explored_{mode}", (f, t)))
-    initial += [Fact("clear", (o.at,), "false") for o in securings]
+    blocked = dict.fromkeys(o.at for o in securings)  # a place may hold several
+    initial += [Fact("clear", (place,), "false") for place in blocked]
 
     routes = []
     for candidates, index, route in selection.routes():
@@ -119,6 +122,10 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
         "routes": routes,
         "closed": selection.closed,
         "groups": [{"name": c.group.name, "label": group_label(c.group)} for c in selection.groups],
+        "parks": [
+            {"robot": robot, "at": at, "label": park_label(robot)}
+            for robot, at in problem.goals.items()
+        ],
     }
 
 

@@ -12,6 +12,8 @@ from toolchain.diagnostics import Diagnostic, HanmlError
 from toolchain.mission import Mission
 from toolchain.routes.bounds import NEVER, Bounds
 from toolchain.routes.candidates import Candidates, Route, candidates
+from toolchain.routes.finish import finished
+from toolchain.routes.finish import floor as park_floor
 from toolchain.routes.heuristic import ROUTES_TRIED, first_schedules
 from toolchain.routes.improve import improve
 from toolchain.routes.problem import TICKS, Group, RouteProblem
@@ -47,10 +49,14 @@ class Choice:
     symmetry: bool = True
     """Identical robots are restricted by rank (toolchain.routes.symmetry); ``schedule``
     is renamed to match."""
+    parking: Fraction = Fraction(0)
+    """The robots of the objective's bound on every plan (toolchain.routes.finish.floor)."""
 
     @property
     def lower_bound(self) -> Fraction:
-        return self.selection.lower_bound()
+        """A lower bound on every plan's makespan: the humans' (each group's best route
+        bound) and the robots' of the objective (their fastest ways to their places)."""
+        return max(self.selection.lower_bound(), self.parking)
 
 
 def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> Choice:
@@ -62,6 +68,7 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     cap = MODEL_ROUTES if cap is None else cap
     refuse_unsupported(mission)
     problem = RouteProblem(mission)
+    parking = park_floor(problem)
     bounds = Bounds(problem)
     quick = [candidates(bounds, g, None, ROUTES_TRIED, tight=False) for g in problem.groups]
     for c in quick:
@@ -76,8 +83,9 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     )
     kept = []
     used = []  # the schedule's routes, as the selection holds them (with their tight bound)
+    upper = finished(problem, schedule).makespan  # the plan's, robots of the objective parked
     for c, route in zip(quick, schedule.routes, strict=True):
-        below = candidates(bounds, c.group, schedule.makespan, cap)
+        below = candidates(bounds, c.group, upper, cap)
         mine = next((r for r in below.routes if r.hops == route.hops), None)
         if mine is None:  # its bound is the makespan: nothing on it can do better
             mine = Route(route.group, route.hops, Fraction(bounds.tight(route.hops), TICKS))
@@ -88,25 +96,16 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     selection = Selection(problem, tuple(kept))
     order = need_order(selection)
     schedule = Symmetry(problem, order, symmetry).canonical(schedule, order)
+    schedule = finished(problem, schedule)  # after renaming: the robots' own places
     seconds = time.perf_counter() - started
-    return Choice(problem, bounds, selection, schedule, seconds, symmetry)
+    return Choice(problem, bounds, selection, schedule, seconds, symmetry, parking)
 
 
 def unsupported(mission: Mission) -> str | None:
     """Why the route model cannot plan ``mission`` (None: it can): the objective names no
-    human group, a robot has a place to reach in the objective (the model moves robots only
-    for the humans' needs), or several unsecured obstacles share a place (securing any one
-    of them clears it, a choice the model does not make)."""
-    robots = [g.vehicle for g in mission.objective if mission.kind_of(g.vehicle).robot]
-    if len(robots) == len(mission.objective):
+    human group."""
+    if all(mission.kind_of(g.vehicle).robot for g in mission.objective):
         return "the objective names no human group"
-    if robots:
-        return f"the objective also sends {', '.join(robots)} somewhere"
-    seen: dict[str, str] = {}
-    for o in mission.unsecured_obstacles:
-        if o.at in seen:
-            return f"{o.at} has several unsecured obstacles ({seen[o.at]} and {o.name})"
-        seen[o.at] = o.name
     return None
 
 

@@ -8,8 +8,8 @@ from fractions import Fraction
 
 from toolchain.plan import DecompositionNode, Plan, TimedAction
 from toolchain.routes.problem import Explore, Need, RouteProblem
-from toolchain.routes.schedule import Job, Schedule
-from toolchain.routes.selection import Selection, group_label, layout, need_task
+from toolchain.routes.schedule import Job, Park, Schedule
+from toolchain.routes.selection import Selection, group_label, layout, need_task, park_label
 
 
 class _Builder:
@@ -36,6 +36,18 @@ class _Builder:
         )
         return DecompositionNode(
             node, "s1", "reach", (robot, at), f"reach_{move}", (robot, job.origin, at), (child,)
+        )
+
+    def park(self, park: Park) -> DecompositionNode:
+        """The initial chronicle's ``reach(robot, place)`` of a robot of the objective."""
+        label, robot, at = park_label(park.robot), park.robot, park.at
+        if park.origin is None:
+            return DecompositionNode(label, label, "reach", (robot, at), "reach_here", (robot, at))
+        move = self.problem.mission.kind_of(robot).move
+        child = self.action(label, "s1", move, (robot, park.origin, at), park.start, park.minutes)
+        method_args = (robot, park.origin, at)
+        return DecompositionNode(
+            label, label, "reach", (robot, at), f"reach_{move}", method_args, (child,)
         )
 
     def need(self, path: str, label: str, need: Need, job: Job | None) -> DecompositionNode:
@@ -116,4 +128,5 @@ def plan_of(selection: Selection, schedule: Schedule) -> Plan:
                 label, label, "travel", (route.group.name,), method, (), tuple(children)
             )
         )
+    roots += [builder.park(park) for park in schedule.parks]
     return Plan(tuple(builder.actions), tuple(roots))

@@ -79,7 +79,15 @@ class RouteProblem:
             if not mission.kind_of(g.vehicle).robot
         )
         self.robots: tuple[Vehicle, ...] = mission.robots
-        self._blocking = {o.at: o for o in mission.unsecured_obstacles}
+        self.goals: dict[str, str] = {
+            g.vehicle: g.at for g in mission.objective if mission.kind_of(g.vehicle).robot
+        }
+        """Robots with a place to reach in the objective, and that place."""
+        self._blocking: dict[str, tuple[Obstacle, ...]] = {}
+        """The unsecured obstacles at each place: a walk to or from it needs every one
+        secured (the paper's templates refuse a place with several; docs/model.md)."""
+        for o in mission.unsecured_obstacles:
+            self._blocking[o.at] = (*self._blocking.get(o.at, ()), o)
         self._moves: dict[tuple[str, str], dict[str, int]] = {}
         self._journeys: dict[str, dict[str, int]] = {}
         self._hops: dict[tuple[str, str, str, bool], Hop] = {}
@@ -158,9 +166,12 @@ class RouteProblem:
 
     @cached_property
     def classes(self) -> tuple[int, ...]:
-        """Identical robots (same kind, same place) share a class number."""
-        seen: dict[tuple[str, str], int] = {}
-        return tuple(seen.setdefault((r.kind, r.at), len(seen)) for r in self.robots)
+        """Identical robots (same kind, same place, same place to reach in the objective, if
+        any) share a class number."""
+        seen: dict[tuple[str, str, str | None], int] = {}
+        return tuple(
+            seen.setdefault((r.kind, r.at, self.goals.get(r.name)), len(seen)) for r in self.robots
+        )
 
     def secure_minutes(self, obstacle: Obstacle) -> int:
         return self.mission.obstacle_type(obstacle.type).secure_duration
@@ -180,7 +191,7 @@ class RouteProblem:
 
     def hop(self, group: Group, f: str, t: str, first: bool) -> Hop:
         """The walk ``f`` → ``t`` and its needs: the edge explored in each mode it lacks, and
-        the unsecured obstacles at ``t`` (and at ``f`` for a route's first hop: later hops
+        every unsecured obstacle at ``t`` (and at ``f`` for a route's first hop: later hops
         start where the previous one's needs were met)."""
         key = (group.name, f, t, first)
         if key in self._hops:
@@ -190,8 +201,7 @@ class RouteProblem:
             Explore(edge, mode) for mode in MODES if not self.mission.is_explored(edge, mode)
         ]
         for place in (f, t) if first else (t,):
-            if place in self._blocking:
-                needs.append(Secure(self._blocking[place]))
+            needs += [Secure(o) for o in self._blocking.get(place, ())]
         hop = Hop(f, t, edge, self.mission.duration(group.kind, edge), tuple(needs))
         self._hops[key] = hop
         return hop

@@ -45,18 +45,36 @@ class Walk:
 
 
 @dataclass(frozen=True)
+class Park:
+    """A robot's way to its place in the objective, after its last job: one move from
+    ``origin`` at ``start`` (None: it is there already)."""
+
+    robot: str
+    at: str
+    origin: str | None = None
+    start: Fraction = Fraction(0)
+    minutes: int = 0
+
+    @property
+    def end(self) -> Fraction:
+        return self.start + self.minutes
+
+
+@dataclass(frozen=True)
 class Schedule:
-    """Routes (one per group), jobs (one per need, in the order they were planned) and walks
-    (in route order per group)."""
+    """Routes (one per group), jobs (one per need, in the order they were planned), walks
+    (in route order per group) and the robots' ways to their places in the objective
+    (:func:`toolchain.routes.finish.parked`; empty until then)."""
 
     routes: tuple[Route, ...]
     jobs: tuple[Job, ...]
     walks: tuple[Walk, ...]
+    parks: tuple[Park, ...] = ()
 
     @property
     def makespan(self) -> Fraction:
         ends = [w.end for w in self.walks] + [j.end for j in self.jobs]
-        return max(ends, default=Fraction(0))
+        return max([*ends, *(p.end for p in self.parks)], default=Fraction(0))
 
     def job(self, need: Need) -> Job:
         return next(j for j in self.jobs if j.need == need)

@@ -49,6 +49,12 @@ def group_label(group: Group) -> str:
     return f"{TRAVEL}_{group.name}"
 
 
+def park_label(robot: str) -> str:
+    """The label of the task of a robot with a place in the objective, in the initial
+    chronicle: ``reach(robot, place)``, after its last job (docs/model.md)."""
+    return f"park_{robot}"
+
+
 @dataclass(frozen=True)
 class Selection:
     """The candidate routes of every group (``Candidates``, best bound first) that the route
