@@ -122,13 +122,15 @@ def route_job(
     on_plan: Callable[[Fraction, float], None] | None,
     on_bound: Callable[[Fraction], None] | None,
     started: float | None = None,
+    mission: Mission | None = None,
 ) -> PlanJob:
-    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict."""
+    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict
+    (``mission``: the one at ``path``, when it was read already)."""
     from toolchain.pipeline.planning import PlanJob
     from toolchain.pipeline.sources import load_mission
     from toolchain.simplify import simplify
 
-    mission = load_mission(path)
+    mission = load_mission(path) if mission is None else mission
     run = plan_route(
         mission,
         path,
