@@ -96,6 +96,16 @@ def humans_route(operator: OperatorPlan) -> list[str]:
     return route
 
 
+def makespan_only(mission_file: Path, tmp_path: Path) -> Path:
+    """A copy of a reference mission without its further criteria (the makespan alone)."""
+    text = mission_file.read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines() if not line.startswith("minimize =")]
+    assert len(lines) == len(text.splitlines()) - 1, "the reference missions minimize more"
+    path = tmp_path / mission_file.name
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
 NATURAL_DEPTH = 6  # step 1 needs six levels in both models
 
 
@@ -109,9 +119,11 @@ NATURAL_DEPTH = 6  # step 1 needs six levels in both models
 )
 @pytest.mark.aries
 def test_reference_steps_give_the_papers_plans(
-    step: str, depth: int, makespan: int, route: list[str]
+    step: str, depth: int, makespan: int, route: list[str], tmp_path: Path
 ) -> None:
-    mission_file = STEPS / f"{step}.toml"
+    """The paper's optimized model, the makespan alone (the shipped second criterion on it
+    is tests/test_objective.py's, slow for steps 2 and 3)."""
+    mission_file = makespan_only(STEPS / f"{step}.toml", tmp_path)
     job = pipeline.plan(
         [mission_file], model="optimized", mode="optimal", max_depth=depth, timeout=120
     )
@@ -133,6 +145,7 @@ def test_reference_steps_give_the_papers_plans(
         if a.name.startswith("explore_")
     ]
     assert len(set(explorations)) == len(explorations), explorations
+    assert job.criteria == ()  # the makespan alone: no further criterion reported
     if step == "step3":  # the trap at L2 is secured before the humans set off via L2, L7
         assert [s.arguments[1:] for s in secures] == [("o2", "L2")]
         assert secures[0].end <= first_walk

@@ -203,8 +203,13 @@ def solve(
     log_path: str | Path | None = None,
     executable: str | Path | None = None,
     started: float | None = None,
+    rank: Callable[[Plan], Fraction] | None = None,
 ) -> SolveResult:
     """Solve with Aries.
+
+    ``rank`` values a plan when the problem's metric is not the makespan (a further
+    criterion, toolchain/objective.py): the best plan is the one of least rank, and
+    ``on_plan`` gets ranks.
 
     ``timeout`` is wall-clock seconds from ``started`` (a ``time.monotonic()`` value; default:
     the call), conversion included (None: no limit — only sensible with a depth bound); Aries
@@ -237,6 +242,7 @@ def solve(
             log,
             exe=(executable or os.environ.get(EXECUTABLE_ENV)),
             started=started,
+            rank=rank,
         )
         result.log_path = log.keep() if result.crashes else log.path
     return result
@@ -292,6 +298,7 @@ def _solve(
     *,
     exe: str | Path | None,
     started: float,
+    rank: Callable[[Plan], Fraction] | None = None,
 ) -> SolveResult:
     params: dict[str, Any] = {}
     if exe:
@@ -304,7 +311,7 @@ def _solve(
             params["min_depth"] = max_depth  # see the module docstring
     if min_depth is not None and "min_depth" not in params:
         params["min_depth"] = min_depth
-    run = _Run(conversion, mode, None, depth, on_plan, log)
+    run = _Run(conversion, mode, None, depth, on_plan, log, rank=rank)
     run.started = started
     crashes: list[str] = []
     horizons = list(HORIZONS)
@@ -398,19 +405,21 @@ class _Run:
     best_up: Any = None
     final_status: str = ""
     improvements: list[tuple[Fraction, float]] = field(default_factory=list)
+    rank: Callable[[Plan], Fraction] | None = None
+    best_rank: Fraction | None = None
 
     def _offer(self, up_result: Any) -> None:
         if up_result.plan is None:
             return
         plan = lift_plan(up_result.plan, self.conversion.reverse)
-        makespan = plan.makespan
-        if self.best_makespan is None or makespan < self.best_makespan:
-            self.best, self.best_makespan = plan, makespan
+        value = plan.makespan if self.rank is None else self.rank(plan)
+        if self.best_rank is None or value < self.best_rank:
+            self.best, self.best_makespan, self.best_rank = plan, plan.makespan, value
             self.best_up = up_result.plan
             elapsed = time.monotonic() - self.started
-            self.improvements.append((makespan, elapsed))
+            self.improvements.append((value, elapsed))
             if self.on_plan is not None:
-                self.on_plan(makespan, elapsed)
+                self.on_plan(value, elapsed)
 
     def oneshot(self, params: dict[str, Any]) -> None:
         factory = _factory(self.conversion)
@@ -434,8 +443,8 @@ class _Run:
                 self.final_status = result.status.name
                 self._offer(result)
                 _check_engine_error(result, self.log)
-                if self.best_makespan == 0:
-                    break  # complete: no plan is shorter (Aries would search to the limit)
+                if self.best_rank == 0:
+                    break  # complete: no plan is better (Aries would search to the limit)
 
     def result(self, elapsed: float, crashes: tuple[str, ...] = ()) -> SolveResult:
         final = self.final_status

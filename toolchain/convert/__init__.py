@@ -9,7 +9,13 @@ objects and labels the user wrote. unified-planning is imported only in this pac
 
 # isort: off
 from toolchain.convert import light  # first, before UP: no ConfigSpace (scipy) until used
-from toolchain.convert.converter import AUX_MAX_DURATION, Conversion, Converter, convert
+from toolchain.convert.converter import (
+    AUX_MAX_DURATION,
+    Conversion,
+    Converter,
+    Objective,
+    convert,
+)
 from toolchain.convert.reverse import ActionOrigin, MethodOrigin, ReverseMap
 
 # isort: on
@@ -20,6 +26,7 @@ __all__ = [
     "Conversion",
     "Converter",
     "MethodOrigin",
+    "Objective",
     "ReverseMap",
     "convert",
     "light",

@@ -25,7 +25,11 @@ from dataclasses import dataclass, field
 import unified_planning.model as upm
 from unified_planning.environment import Environment
 from unified_planning.model.htn import HierarchicalProblem
-from unified_planning.model.metrics import MinimizeMakespan, MinimizeSequentialPlanLength
+from unified_planning.model.metrics import (
+    MinimizeExpressionOnFinalState,
+    MinimizeMakespan,
+    MinimizeSequentialPlanLength,
+)
 
 from toolchain.chronicles.model import Model
 from toolchain.convert.actions import Actions
@@ -39,8 +43,22 @@ __all__ = [
     "AUX_MAX_DURATION",
     "Conversion",
     "Converter",
+    "Objective",
     "convert",
 ]
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What a further solve of a lexicographic objective minimizes (toolchain/objective.py):
+    the final value of the integer fluent ``fluent`` (None: the number of actions), with
+    every task of the initial network ending strictly before ``deadline`` (the makespan
+    held; None: no deadline, the caller put one in the model) and the final value of each
+    fluent in ``held`` at most its bound (an earlier criterion held at its optimum)."""
+
+    fluent: str | None
+    deadline: int | None = None
+    held: tuple[tuple[str, int], ...] = ()
 
 
 @dataclass
@@ -70,8 +88,11 @@ class Converter:
     subtasks; otherwise it is a generative temporal problem (any action may be inserted).
     """
 
-    def __init__(self, model: Model, *, env: Environment | None = None) -> None:
+    def __init__(
+        self, model: Model, *, env: Environment | None = None, objective: Objective | None = None
+    ) -> None:
         self.state = Lowering(model, env)
+        self.objective = objective
         self.declarations = Declarations(self.state)
         self.actions = Actions(self.state)
         self.networks = Networks(self.state, self.actions)
@@ -85,7 +106,10 @@ class Converter:
             self.networks.initial,
         ):
             phase()
-        if state.instantaneous:
+        if self.objective is not None:
+            if not state.diagnostics:
+                self._objective(self.objective)
+        elif state.instantaneous:
             state.problem.add_quality_metric(MinimizeSequentialPlanLength(state.env))
         else:
             state.problem.add_quality_metric(MinimizeMakespan(state.env))
@@ -100,11 +124,38 @@ class Converter:
             list(state.encodings),
         )
 
+    def _objective(self, objective: Objective) -> None:
+        state = self.state
+        em = state.env.expression_manager
+        fluents = state.fluents
+        for name in [objective.fluent, *(n for n, _ in objective.held)]:
+            if name is not None and name not in fluents:
+                raise HanmlError(f"the objective needs the fluent {name!r}, which the model lacks")
+        if objective.fluent is None:
+            state.problem.add_quality_metric(MinimizeSequentialPlanLength(state.env))
+        else:
+            counter = fluents[objective.fluent]()
+            state.problem.add_quality_metric(
+                MinimizeExpressionOnFinalState(counter, environment=state.env)
+            )
+        for name, bound in objective.held:
+            state.problem.add_goal(em.LE(fluents[name](), bound))
+        if objective.deadline is not None:
+            if not state.hierarchical:
+                raise HanmlError("a deadline needs a hierarchical problem (its initial tasks)")
+            network = state.hierarchical_problem.task_network
+            for subtask in network.subtasks:
+                network.add_constraint(em.LT(subtask.end, objective.deadline))
 
-def convert(model: Model, *, env: Environment | None = None) -> Conversion:
-    """Convert ``model`` (raises HanmlError listing every refused construct). Its numbers
-    are made exact integers first (:func:`toolchain.chronicles.integers.integral`: Aries
-    has no real numbers); a plan's times come back in the model's units."""
+
+def convert(
+    model: Model, *, env: Environment | None = None, objective: Objective | None = None
+) -> Conversion:
+    """Convert ``model`` (raises HanmlError listing every refused construct); the metric is
+    the makespan, or ``objective``'s. Its numbers are made exact integers first
+    (:func:`toolchain.chronicles.integers.integral`: Aries has no real numbers); a plan's
+    times come back in the model's units, and ``objective``'s deadline and bounds are
+    scaled with the model."""
     from toolchain.chronicles.integers import Inexact, integral
     from toolchain.convert.refused import Refused
 
@@ -116,7 +167,13 @@ def convert(model: Model, *, env: Environment | None = None) -> Conversion:
             f"these numbers cannot be made exact integers: {error.reason}",
             "Aries plans with integers only (docs/model.md, 'Numbers')",
         ) from None
-    conversion = Converter(exact.model, env=env).convert()
+    if objective is not None:
+        deadline = objective.deadline
+        if deadline is not None:
+            deadline *= exact.time_scale  # an integer scale: the deadline stays integral
+        held = tuple((n, b * exact.scales.get(n, 1)) for n, b in objective.held)
+        objective = Objective(objective.fluent, deadline, held)
+    conversion = Converter(exact.model, env=env, objective=objective).convert()
     conversion.reverse.time_scale = exact.time_scale
     if exact.time_scale != 1:
         conversion.encodings.append(f"'time': scaled by {exact.time_scale} to be integers")

@@ -72,6 +72,8 @@ class PlanDocument:
     status: str | None = None
     optimality: str | None = None
     validated: bool | None = None
+    criteria: tuple[str, ...] = ()
+    """The further criteria as read (``robot_distance 1400 m (optimal …)``), for ``show``."""
     locator: Locator = field(default_factory=lambda: Locator("<plan>"), compare=False)
 
     def time_unit(self, mission_unit: Fraction | None) -> Fraction:
@@ -171,11 +173,37 @@ class _Reader:
         return {
             "minutes_per_unit": unit,
             "makespan": makespan,
+            "criteria": self.criteria(data),
             "status": self.get(data, (), "status", str),
             "optimality": self.get(data, (), "optimality", str),
             "model": self.get(data, (), "model", str),
             "validated": self.get(data, (), "validated", bool),
         }
+
+    def criteria(self, data: Mapping[str, Any]) -> tuple[str, ...]:
+        """``criteria[]``: each a criterion, its value, unit and what holds (docs/plan.md)."""
+        raw = data.get("criteria", [])
+        if not isinstance(raw, list):
+            self.error(("criteria",), "expected an array of criteria")
+            return ()
+        out: list[str] = []
+        for index, item in enumerate(raw):
+            path: JsonPath = ("criteria", index)
+            if not isinstance(item, dict):
+                self.error(path, "expected an object")
+                continue
+            before = len(self.errors)
+            self.missing(item, path, ("criterion", "value"))
+            name = self.get(item, path, "criterion", str, required=True)
+            value = self.get(item, path, "value", Fraction, required=True)
+            unit = self.get(item, path, "unit", str) or ""
+            verdict = self.get(item, path, "optimality", str)
+            if len(self.errors) > before or name is None or value is None:
+                continue
+            shown = str(value.numerator) if value.denominator == 1 else f"{float(value):g}"
+            text = f"{name.replace('_', ' ')} {shown}{' ' + unit if unit else ''}"
+            out.append(text + (f" ({verdict})" if verdict else ""))
+        return tuple(out)
 
     # ---------------------------------------------------------------- the raw plan
 

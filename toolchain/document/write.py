@@ -108,7 +108,7 @@ def to_json(plan: OperatorPlan, raw: Plan | None = None) -> dict[str, Any]:
         "schema": SCHEMA_VERSION,
         "unit_minutes": _num(plan.minutes_per_unit),
         "makespan": _num(plan.makespan * plan.minutes_per_unit),
-        **{k: v for k, v in plan.info.items() if isinstance(v, str | int | float | bool)},
+        **{k: v for k, v in plan.info.items() if isinstance(v, str | int | float | bool | list)},
         "vehicles": [
             {"name": v, "steps": [_step_json(s, plan.minutes_per_unit) for s in steps]}
             for v, steps in plan.timelines.items()

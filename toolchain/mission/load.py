@@ -371,6 +371,7 @@ class _Reader(_Tables):
             explored_air=explored_air,
             explored_ground=explored_ground,
             objective=tuple(self.objective(data)),
+            minimize=self.minimize(data, edges),
             file=self.file,
         )
         if graph_ok:
@@ -599,10 +600,43 @@ class _Reader(_Tables):
             out.append(tuple(found))
         return out
 
+    def minimize(self, data: Table, edges: Sequence[Edge]) -> tuple[str, ...]:
+        """``[objective] minimize``: known criteria, each once, the makespan first; distances
+        need whole edge lengths."""
+        from toolchain.objective import COUNTERS, criteria_error
+
+        t = data.get("objective", {})
+        if not isinstance(t, dict) or "minimize" not in t:
+            return ("makespan",)
+        path: KeyPath = ("objective", "minimize")
+        value = t["minimize"]
+        if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
+            self.error(path, f"expected a non-empty array of criteria, got {_describe(value)}")
+            return ("makespan",)
+        problem = criteria_error(tuple(value), self.batteries)
+        if problem is not None:
+            index, message = problem
+            self.error((*path, index) if index is not None else path, message)
+            return ("makespan",)
+        if any(c in COUNTERS for c in value):
+            for index, edge in enumerate(edges):
+                if edge.length.denominator != 1:
+                    self.error(
+                        ("edges", index, "length"),
+                        f"{', '.join(c for c in value if c in COUNTERS)} counts whole length "
+                        f"units, but the edge {edge.a}–{edge.b} is {float(edge.length):g} long "
+                        "(choose a smaller length unit)",
+                    )
+                    return ("makespan",)
+        return tuple(value)
+
+    batteries = False  # no battery model yet: the energy criterion is refused
+
     def objective(self, data: Table) -> list[Goal]:
         t = self.table(data.get("objective", {}), ("objective",), None)
         if t is None:
             return []
+        t = {k: v for k, v in t.items() if k != "minimize"}
         if not t and "objective" in data:
             self.error(("objective",), "must give the final location of at least one vehicle")
         out = []

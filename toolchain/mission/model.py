@@ -155,6 +155,8 @@ class Mission:
     explored_air: tuple[Edge, ...] = ()
     explored_ground: tuple[Edge, ...] = ()
     objective: tuple[Goal, ...] = ()
+    minimize: tuple[str, ...] = ("makespan",)
+    """The criteria, most important first (``[objective] minimize``; toolchain/objective.py)."""
     file: str = field(default="", compare=False)
 
     # ------------------------------------------------------------------ lookups
@@ -261,6 +263,37 @@ class Mission:
         for e in self.edges_for(k):
             graph.add_edge(e.a, e.b, weight=self.duration(k, e), edge=e)
         return graph
+
+    def complete_distances(self, kind: str | Kind) -> dict[tuple[str, str], Fraction]:
+        """For every pair of :meth:`complete_graph`, the length of the move a robot of
+        ``kind`` makes: of the fastest paths, a shortest one."""
+        return self._moves(kind)[0]
+
+    def fastest_is_shortest(self, kind: str | Kind) -> bool:
+        """Whether each move of :meth:`complete_distances` is also a shortest path between
+        its ends (then one such move travels no further than any way between them)."""
+        return self._moves(kind)[1]
+
+    def _moves(self, kind: str | Kind) -> tuple[dict[tuple[str, str], Fraction], bool]:
+        k = self.kind(kind)
+        graph = self.graph(k)
+        total = sum((e.length for e in self.edges_for(k)), Fraction(0)) + 1
+        # lexicographic (duration, length): the length weighs less than one time unit
+        for _, _, data in graph.edges(data=True):
+            data["fastest"] = Fraction(data["weight"]) + data["edge"].length / total
+            data["length"] = data["edge"].length
+        names = [loc.name for loc in self.locations]
+        out: dict[tuple[str, str], Fraction] = {}
+        shortest = True
+        for source in names:
+            fastest = nx.single_source_dijkstra_path_length(graph, source, weight="fastest")
+            least = nx.single_source_dijkstra_path_length(graph, source, weight="length")
+            for t in names:
+                if t != source and t in fastest:
+                    length = (fastest[t] - math.floor(fastest[t])) * total
+                    out[(source, t)] = length
+                    shortest = shortest and length == least[t]
+        return out, shortest
 
     def complete_graph(self, kind: str | Kind) -> dict[tuple[str, str], int]:
         """Shortest travel duration for every ordered pair of distinct, connected locations.

@@ -113,4 +113,6 @@ def to_toml(mission: Mission) -> str:
     out += ["", "[explored]", f"air = {_pairs(mission.explored_air)}"]
     out += [f"ground = {_pairs(mission.explored_ground)}", "", "[objective]"]
     out += [f"{_key(g.vehicle)} = {_value(g.at)}" for g in mission.objective]
+    if mission.minimize != ("makespan",):
+        out.append(f"minimize = {_value(list(mission.minimize))}")
     return "\n".join(out) + "\n"

@@ -19,6 +19,8 @@ from toolchain.simplify import OperatorPlan
 from toolchain.validate import EXIT_INVALID_PLAN
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
+    from toolchain.objective import CriterionResult
+    from toolchain.pipeline.objectives import Solved
     from toolchain.pipeline.routing import RouteRun
     from toolchain.reformulate import Optimization
     from toolchain.render.cohoma import ModelName
@@ -63,6 +65,9 @@ class PlanJob:
     """The route model's routes, bounds and verdict (toolchain.pipeline.routing)."""
     removed: tuple[Removal, ...] = ()
     """What was removed from the planner's plan to make it minimal (``plan`` is the rest)."""
+    criteria: tuple[CriterionResult, ...] = ()
+    """The mission's criteria, when it has more than the makespan (toolchain/objective.py)."""
+    mission: Mission | None = None
 
     @property
     def violations(self) -> tuple[Violation, ...]:
@@ -111,10 +116,17 @@ def mission_model(mission: Mission, model: str | None, done: str = "planned") ->
 
 
 def rendered(
-    mission: Mission, mission_path: Path, model: str, symmetry: bool = True
+    mission: Mission,
+    mission_path: Path,
+    model: str,
+    symmetry: bool = True,
+    *,
+    counted: Sequence[str] = (),
 ) -> tuple[str, str, Model]:
-    """A mission rendered with ``model`` (a known one): the domain's and the problem's text,
-    and their checked model (a problem in it is a template bug). ``symmetry`` False: the
+    """A mission rendered with ``model`` (a known one) and the counters ``counted`` (the
+    integer fluents of further criteria, :func:`toolchain.render.cohoma.counters`; none for
+    the makespan's solve): the domain's and the problem's text, and their checked model (a
+    problem in it is a template bug). ``symmetry`` False: the
     route model without its symmetry breaking (every robot may meet every need it can), the
     judge of plans, whoever made them (``validate``: an operator may give a job to an
     identical robot).
@@ -126,7 +138,12 @@ def rendered(
         from toolchain.pipeline.routing import rendered_route
         from toolchain.routes.choose import choose
 
-        return rendered_route(mission, mission_path, choose(mission, symmetry=symmetry))
+        choice = choose(mission, symmetry=symmetry)
+        if mission.minimize[1:]:  # the routes a further criterion may take (its plans')
+            from toolchain.pipeline.routing import widened
+
+            choice = widened(choice)
+        return rendered_route(mission, mission_path, choice, counted=counted)
     from toolchain.cache import cached
     from toolchain.render import DOMAINS
 
@@ -137,7 +154,7 @@ def rendered(
         from toolchain.chronicles.check import check
         from toolchain.render.cohoma import render_model
 
-        domain, problem = render_model(mission, name, str(mission_path))
+        domain, problem = render_model(mission, name, str(mission_path), counted=counted)
         parsed = parse_sources(
             [
                 (f"<{model} domain of {mission_path}>", domain),
@@ -151,7 +168,7 @@ def rendered(
 
     return cached(
         "rendered",
-        (repr(mission), str(mission_path), name),
+        (repr(mission), str(mission_path), name, ",".join(counted)),
         compute,
         templates=DOMAINS,
         libraries=("jinja2", "lark", "networkx"),
@@ -202,28 +219,26 @@ def plan(
     """
     import time
 
+    from toolchain.simplify import simplify
+    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
+    from toolchain.validate import check_plan
+    from toolchain.validate.minimal import minimize
+
     started = time.monotonic() if started is None else started
     note = None
-    loaded = None  # the mission, read once
     if model is None:
         model = FALLBACK_MODEL
         if _mission_input(inputs) and not optimize:
-            loaded = load_mission(Path(inputs[0]))
-            choice = mission_model(loaded, None)
+            choice = mission_model(load_mission(Path(inputs[0])), None)
             model, note = choice.name, choice.note
     if model == "route" and _mission_input(inputs):
         from toolchain.pipeline.routing import route_job
 
         if optimize:
             raise HanmlError("--optimize rewrites planning files; the route model is not one")
-        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started, loaded)
-    # unified_planning and the Aries client only now: the route model may need neither
-    from toolchain.simplify import simplify
-    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
-    from toolchain.validate import check_plan
-    from toolchain.validate.minimal import minimize
-
+        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started)
     checked, title, mission = planning_model(inputs, model)
+    further = mission.minimize[1:] if mission is not None and mode != "first" else ()
     if mission is not None and max_depth is None and mode != "first":
         from toolchain.render.cohoma import depth_bound
 
@@ -236,10 +251,13 @@ def plan(
         optimization = reformulated(checked)
         target = optimization.model
         title += ", optimized by hanml"
+        further = ()  # the further criteria are the CoHoMa models' counters
+    if timeout is None:  # the default limit is per criterion; a given one is the total
+        timeout = DEFAULT_TIMEOUT * (1 + len(further))
     result = solve(
         target,
         mode=mode,  # type: ignore[arg-type]
-        timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
+        timeout=timeout,
         max_depth=max_depth,
         on_plan=on_plan,
         started=started,
@@ -258,13 +276,38 @@ def plan(
         own = check_plan(target, result.plan, minutes_per_unit=mpu)
         plan_ = optimization.map_back(result.plan)
     validation = check_plan(checked, plan_, minutes_per_unit=mpu)
+    verdict = _verdict(result) + (" of the optimized model" if optimization is not None else "")
+    makespan_proven = result.status == "optimal"
+    solved: tuple[Solved, ...] = ()
+    if mission is not None and further and validation.valid:
+        from toolchain.objective import Distances
+        from toolchain.pipeline.objectives import lexicographic, scope_of
+        from toolchain.render.cohoma import counters
+
+        distances = Distances(mission, complete=model != "natural")
+        lex = lexicographic(
+            mission,
+            plan_,
+            rendered(mission, Path(inputs[0]), model, counted=counters(mission))[2],
+            distances,
+            mode=mode,
+            deadline=started + timeout,
+            max_depth=max_depth,
+            scope=scope_of(distances),
+        )
+        solved = lex.solved
+        if lex.model is not None:
+            plan_, checked = lex.plan, lex.model  # job.result stays the makespan's solve
+            validation = check_plan(checked, plan_, minutes_per_unit=mpu)
     removed: tuple[Removal, ...] = ()
     if validation.valid and mission is not None:  # no wasted step: what can go goes
         plan_, removed = minimize(checked, plan_, minutes_per_unit=mpu)
         if removed:
             validation = check_plan(checked, plan_, minutes_per_unit=mpu)
-    verdict = _verdict(result) + (" of the optimized model" if optimization is not None else "")
-    info: dict[str, object] = {"status": result.status, "optimality": verdict}
+    info: dict[str, object] = {
+        "status": "optimal" if makespan_proven else result.status,
+        "optimality": verdict,
+    }
     if mission is not None:
         info["model"] = model  # `hanml validate MISSION PLAN.json` renders this model
     if note is not None:
@@ -272,9 +315,28 @@ def plan(
     info["validated"] = validation.valid
     if result.sequential:
         info["sequential"] = True  # a non-temporal problem: the i-th action at time i
+    criteria: tuple[CriterionResult, ...] = ()
+    if solved:
+        from toolchain.objective import Distances
+        from toolchain.pipeline.objectives import criteria_of
+
+        assert mission is not None
+        lengths = Distances(mission, complete=model != "natural")
+        criteria = criteria_of(lengths, plan_, makespan_proven, verdict, solved)
+        info["criteria"] = [c.to_json(mission) for c in criteria]
     operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)
     return PlanJob(
-        title, result, plan_, operator, checked, validation, optimization, own, removed=removed
+        title,
+        result,
+        plan_,
+        operator,
+        checked,
+        validation,
+        optimization,
+        own,
+        removed=removed,
+        criteria=criteria,
+        mission=mission,
     )
 
 
@@ -328,7 +390,10 @@ def plan_text(job: PlanJob, output_format: str = "text") -> str:
     if output_format == "raw":
         return present.raw_text(job.plan) + _removed_text(job)
     if output_format == "text":
-        return present.text(job.operator, f"Plan for {job.title}")
+        text = present.text(job.operator, f"Plan for {job.title}")
+        if job.mission is not None:
+            text += lines(*(c.line(job.mission) for c in job.criteria[1:]))
+        return text
     raise HanmlError(f"unknown format {output_format!r} ({', '.join(PLAN_FORMATS)})")
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -19,6 +19,8 @@ from toolchain.mission import Mission
 from toolchain.plan import Plan
 
 if TYPE_CHECKING:
+    from toolchain.objective import CriterionResult
+    from toolchain.pipeline.objectives import Lexicographic, Solved
     from toolchain.pipeline.planning import PlanJob
     from toolchain.routes.choose import Choice
     from toolchain.solve import SolveResult
@@ -96,16 +98,20 @@ def with_deadline(model: Model, labels: list[str], deadline: int) -> Model:
 
 
 def rendered_route(
-    mission: Mission, source: str | Path, choice: Choice | None = None
+    mission: Mission,
+    source: str | Path,
+    choice: Choice | None = None,
+    counted: Sequence[str] = (),
 ) -> tuple[str, str, Model]:
-    """The route model for ``choice`` (default: the mission's own), rendered, parsed and
-    checked (a problem in it is a template bug): domain text, problem text, model."""
+    """The route model for ``choice`` (default: the mission's own) with the counters
+    ``counted`` (none for the makespan), rendered, parsed and checked (a problem in it is a
+    template bug): domain text, problem text, model."""
     from toolchain.anml.parser import parse_sources
     from toolchain.chronicles.check import check
     from toolchain.pipeline.planning import template_bug
     from toolchain.render.route import render_route
 
-    domain, problem = render_route(mission, str(source), choice)
+    domain, problem = render_route(mission, str(source), choice, counted)
     parsed = parse_sources(
         [(f"<route domain of {source}>", domain), (f"<route problem of {source}>", problem)]
     )
@@ -122,15 +128,18 @@ def route_job(
     on_plan: Callable[[Fraction, float], None] | None,
     on_bound: Callable[[Fraction], None] | None,
     started: float | None = None,
-    mission: Mission | None = None,
 ) -> PlanJob:
-    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict
-    (``mission``: the one at ``path``, when it was read already)."""
+    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict."""
     from toolchain.pipeline.planning import PlanJob
     from toolchain.pipeline.sources import load_mission
     from toolchain.simplify import simplify
+    from toolchain.solve import DEFAULT_TIMEOUT
 
-    mission = load_mission(path) if mission is None else mission
+    mission = load_mission(path)
+    further = mission.minimize[1:] if mode != "first" else ()
+    if timeout is None:  # the default limit is per criterion; a given one is the total
+        timeout = DEFAULT_TIMEOUT * (1 + len(further))
+    started = time.monotonic() if started is None else started
     run = plan_route(
         mission,
         path,
@@ -142,15 +151,24 @@ def route_job(
     )
     mpu = mission.units.time
     verdict = run.verdict
-    plan, validation = run.plan, run.validation
+    plan, validation, model = run.plan, run.validation, run.model
+    solved: tuple[Solved, ...] = ()
+    if further and validation.valid:
+        from toolchain.validate import check_plan
+
+        lex = route_criteria(mission, path, run, mode, started + timeout)
+        solved = lex.solved
+        if lex.model is not None:
+            plan, model = lex.plan, lex.model
+            validation = check_plan(model, plan, minutes_per_unit=mpu)
     removed: tuple[Removal, ...] = ()
     if validation.valid:  # no wasted step (docs/plan.md): what can go goes
         from toolchain.validate import check_plan
         from toolchain.validate.minimal import minimize
 
-        plan, removed = minimize(run.model, run.plan, minutes_per_unit=mpu)
+        plan, removed = minimize(model, plan, minutes_per_unit=mpu)
         if removed:
-            validation = check_plan(run.model, plan, minutes_per_unit=mpu)
+            validation = check_plan(model, plan, minutes_per_unit=mpu)
     info: dict[str, object] = {
         "status": "optimal" if verdict.kind == "optimal" else "solved",
         "optimality": verdict.words(mpu),
@@ -161,11 +179,90 @@ def route_job(
         "model": ROUTE,
         "validated": validation.valid,
     }
+    criteria: tuple[CriterionResult, ...] = ()
+    if solved:
+        from toolchain.objective import Distances
+        from toolchain.pipeline.objectives import criteria_of
+
+        lengths = Distances(mission, complete=True)
+        proven = verdict.kind == "optimal"
+        criteria = criteria_of(lengths, plan, proven, verdict.words(mpu), solved)
+        info["criteria"] = [c.to_json(mission) for c in criteria]
     vehicles = [v.name for v in mission.vehicles]
     operator = simplify(plan, minutes_per_unit=mpu, vehicles=vehicles, info=info)
     title = f"{mission.name}, {ROUTE} model"
     return PlanJob(
-        title, run.result, plan, operator, run.model, validation, route=run, removed=removed
+        title,
+        run.result,
+        plan,
+        operator,
+        model,
+        validation,
+        route=run,
+        removed=removed,
+        criteria=criteria,
+        mission=mission,
+    )
+
+
+def widened(choice: Choice) -> Choice:
+    """``choice`` with, for each group, every route whose bound is below the next whole time
+    unit after its first plan's makespan (the routes a further criterion may take with the
+    makespan held: it holds at most that plan's whole makespan), after the routes it holds
+    (so their methods keep their names). ``closed``: no route left out could keep it."""
+    from toolchain.routes.candidates import Candidates, candidates
+    from toolchain.routes.choose import MODEL_ROUTES
+
+    below = Fraction(math.floor(choice.schedule.makespan) + 1)
+    groups = []
+    for c in choice.selection.groups:
+        found = candidates(choice.bounds, c.group, below, MODEL_ROUTES)
+        held = {r.hops for r in c.routes}
+        extra = tuple(r for r in found.routes if r.hops not in held)
+        closed = found.closed or (c.closed and c.limit is not None and c.limit >= below)
+        limit = below if closed else found.limit
+        groups.append(Candidates(c.group, (*c.routes, *extra), closed, limit))
+    selection = dataclasses.replace(choice.selection, groups=tuple(groups))
+    return dataclasses.replace(choice, selection=selection)
+
+
+def route_criteria(
+    mission: Mission, path: Path, run: RouteRun, mode: str, deadline: float
+) -> Lexicographic:
+    """The mission's further criteria on the route model, the makespan of ``run``'s plan
+    held (:func:`toolchain.pipeline.objectives.lexicographic`). The model holds every route
+    of each group whose bound is within the held makespan (a route beyond it cannot keep
+    the makespan), with the criteria's counters. An Aries proof on it is a proof over every
+    plan of the mission when that route set is closed, no robot explores faster than it
+    moves, and each move of the complete graph is also a shortest way (docs/mission.md,
+    "Objective"); else the value is the least of the model's plans, and not called proven."""
+    from toolchain.objective import Distances
+    from toolchain.pipeline.objectives import Scope, lexicographic
+    from toolchain.render.cohoma import counters
+    from toolchain.routes.choose import MODEL_ROUTES
+
+    wider = widened(run.choice)
+    selection = wider.selection
+    kept = selection.groups
+    counted = rendered_route(mission, path, wider, counters(mission))[2]
+    distances = Distances(mission, complete=True)
+    routes = sum(len(c.routes) for c in kept)
+    words = f"{_routes(routes)} searched"
+    if not selection.closed:
+        scope = Scope(words, False, f"other routes were not searched ({MODEL_ROUTES} per group)")
+    elif not wider.problem.moves_only:
+        scope = Scope(words, False, "robots that explore faster than they move may take other ways")
+    elif not distances.exact():
+        scope = Scope(
+            words,
+            False,
+            "the model moves robots the fastest way between two places, and a slower way "
+            "is shorter here",
+        )
+    else:
+        scope = Scope(words)
+    return lexicographic(
+        mission, run.plan, counted, distances, mode="optimal", deadline=deadline, scope=scope
     )
 
 

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any, Literal
 
 from toolchain.diagnostics import HanmlError
 from toolchain.mission import Edge, Mission
+from toolchain.objective import Distances
 
 ModelName = Literal["natural", "optimized", "route"]
 MODELS: tuple[ModelName, ...] = ("natural", "optimized", "route")
@@ -38,11 +41,26 @@ class Fact:
         return f"{self.name}({', '.join(self.args)}) := {self.value};"
 
 
+def whole(length: Fraction) -> str:
+    if length.denominator != 1:  # the mission's loader refuses such lengths
+        raise ValueError(f"a distance counter needs whole lengths, got {length}")
+    return str(length.numerator)
+
+
 def _both_ways(edge: Edge) -> tuple[tuple[str, str], tuple[str, str]]:
     return (edge.a, edge.b), (edge.b, edge.a)
 
 
-def domain_context(mission: Mission, tight: tuple[str, ...] = ()) -> dict[str, Any]:
+def counters(mission: Mission) -> list[str]:
+    """The integer fluents the models count for the mission's further criteria."""
+    from toolchain.objective import COUNTERS
+
+    return [COUNTERS[c] for c in mission.minimize if c in COUNTERS]
+
+
+def domain_context(
+    mission: Mission, tight: tuple[str, ...] = (), counted: Sequence[str] = ()
+) -> dict[str, Any]:
     kind_types = [
         {"name": k.name, "parent": CATEGORY[k.move]}
         for k in mission.kinds
@@ -65,6 +83,7 @@ def domain_context(mission: Mission, tight: tuple[str, ...] = ()) -> dict[str, A
         "has_on_site": any(t.on_site for t in mission.obstacle_types),
         "tight": tight,
         "crowded": bool(crowded(mission)),
+        "counters": list(counted),
     }
 
 
@@ -106,7 +125,7 @@ def objects_by_type(mission: Mission) -> dict[str, list[str]]:
 
 
 def problem_context(
-    mission: Mission, model: ModelName, tight: tuple[str, ...] = ()
+    mission: Mission, model: ModelName, tight: tuple[str, ...] = (), counted: Sequence[str] = ()
 ) -> dict[str, Any]:
     for location, names in crowded(mission).items():
         raise HanmlError(
@@ -119,17 +138,24 @@ def problem_context(
     path: list[Fact] = []
     dur: list[Fact] = []
     explore: list[Fact] = []
+    dist: list[Fact] = []
+    lengths = Distances(mission, complete=model == "optimized")
     for v in mission.vehicles:
         kind = mission.kind_of(v)
+        counted_here = ("robot_distance" if kind.robot else "human_distance") in counted
         if kind.robot and model == "optimized":
             for (f, t), minutes in mission.complete_graph(kind).items():
                 path.append(Fact("path", (v.name, f, t)))
                 dur.append(Fact("dur", (v.name, f, t), str(minutes)))
+                if counted_here:
+                    dist.append(Fact("dist", (v.name, f, t), whole(lengths.move(v.name, f, t))))
         else:
             for edge in mission.edges_for(kind):
                 for f, t in _both_ways(edge):
                     path.append(Fact("path", (v.name, f, t)))
                     dur.append(Fact("dur", (v.name, f, t), str(mission.duration(kind, edge))))
+                    if counted_here:
+                        dist.append(Fact("dist", (v.name, f, t), whole(edge.length)))
         for mode in kind.explores:
             for edge in mission.edges_for(kind):
                 if "explore_walkable" in tight and not worth_exploring(mission, edge, mode):
@@ -168,6 +194,7 @@ def problem_context(
         "objects": [{"type": t, "names": names} for t, names in objects.items() if names],
         "path": path,
         "dur": dur,
+        "dist": dist,
         "explore": explore,
         "obstacles": obstacles,
         "initial": initial,
@@ -211,10 +238,13 @@ def render_model(
     model: ModelName,
     source: str,
     tight: tuple[str, ...] | None = None,
+    counted: Sequence[str] = (),
 ) -> tuple[str, str]:
     """The domain and problem files of ``model`` for ``mission``, headers included.
 
     ``tight``: the tightenings of the optimized model to apply (default: all of them).
+    ``counted``: the counters of further criteria to render (:func:`counters`; none by
+    default: the makespan's model, the one ``hanml render`` writes).
     """
     from toolchain.render.environment import render_template, with_header
 
@@ -237,8 +267,8 @@ def render_model(
         raise HanmlError(
             f"unknown tightening {', '.join(unknown)} (known: {', '.join(TIGHTENINGS)})"
         )
-    domain = render_template(domain_template, domain_context(mission, tight))
-    problem = render_template(problem_template, problem_context(mission, model, tight))
+    domain = render_template(domain_template, domain_context(mission, tight, counted))
+    problem = render_template(problem_template, problem_context(mission, model, tight, counted))
     return (
         with_header(domain, source, f"domains/{domain_template}"),
         with_header(problem, source, f"domains/{problem_template}", domain=domain),

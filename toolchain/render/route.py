@@ -4,23 +4,30 @@
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from typing import Any
 
 from toolchain.mission import Mission
-from toolchain.render.cohoma import Fact, domain_context, objects_by_type
+from toolchain.objective import Distances
+from toolchain.render.cohoma import Fact, domain_context, objects_by_type, whole
 from toolchain.routes.choose import Choice
 from toolchain.routes.problem import Explore, Secure
 from toolchain.routes.selection import Selection, group_label, layout, need_task, park_label
 from toolchain.routes.symmetry import Symmetry, need_order
 
 
-def route_domain_context(mission: Mission, selection: Selection) -> dict[str, Any]:
-    return {**domain_context(mission), "shared": selection.shared}
+def route_domain_context(
+    mission: Mission, selection: Selection, counted: Sequence[str] = ()
+) -> dict[str, Any]:
+    return {**domain_context(mission, counted=counted), "shared": selection.shared}
 
 
-def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[str, Any]:
+def route_problem_context(
+    selection: Selection, symmetry: bool = True, counted: Sequence[str] = ()
+) -> dict[str, Any]:
     """``symmetry``: identical robots restricted to the needs their rank allows
-    (:mod:`toolchain.routes.symmetry`; the heuristic's plans are renamed to match)."""
+    (:mod:`toolchain.routes.symmetry`; the heuristic's plans are renamed to match).
+    ``counted``: the distance counters of further criteria (their ``dist`` facts)."""
     problem = selection.problem
     allowed = Symmetry(problem, need_order(selection), symmetry).allowed
     mission = problem.mission
@@ -52,10 +59,14 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
 
     path: list[Fact] = []
     dur: list[Fact] = []
+    dist: list[Fact] = []
+    lengths = Distances(mission, complete=True)
     for group in problem.groups:
         for f, t in sorted(walks[group.name]):
             path.append(Fact("path", (group.name, f, t)))
             dur.append(Fact("dur", (group.name, f, t), str(mission.duration(group.kind, (f, t)))))
+            if "human_distance" in counted:
+                dist.append(Fact("dist", (group.name, f, t), whole(lengths.move(group.name, f, t))))
     order = {loc.name: i for i, loc in enumerate(mission.locations)}
     for r in problem.robots:
         kind = problem.kind(r)
@@ -68,6 +79,8 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
                 if a != b and minutes is not None:
                     path.append(Fact("path", (r.name, a, b)))
                     dur.append(Fact("dur", (r.name, a, b), str(minutes)))
+                    if "robot_distance" in counted:
+                        dist.append(Fact("dist", (r.name, a, b), whole(lengths.move(r.name, a, b))))
 
     explore: list[Fact] = []
     for mode, pairs in explorations.items():
@@ -116,6 +129,7 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
         "objects": [{"type": t, "names": names} for t, names in objects.items() if names],
         "path": path,
         "dur": dur,
+        "dist": dist,
         "explore": explore,
         "obstacles": obstacles,
         "initial": initial,
@@ -129,18 +143,26 @@ def route_problem_context(selection: Selection, symmetry: bool = True) -> dict[s
     }
 
 
-def render_route(mission: Mission, source: str, choice: Choice | None = None) -> tuple[str, str]:
+def render_route(
+    mission: Mission,
+    source: str,
+    choice: Choice | None = None,
+    counted: Sequence[str] = (),
+) -> tuple[str, str]:
     """The route model's domain and problem files for ``mission``, headers included, with the
     routes of ``choice`` (default: :func:`toolchain.routes.choose.choose`) and its symmetry
-    breaking."""
+    breaking; ``counted``: the counters of further criteria (none by default: the makespan's
+    model; :func:`toolchain.render.cohoma.counters`)."""
     from toolchain.render.environment import render_template, with_header
     from toolchain.routes.choose import choose
 
     choice = choice or choose(mission)
     selection = choice.selection
-    domain = render_template("cohoma/route.anml.j2", route_domain_context(mission, selection))
+    domain = render_template(
+        "cohoma/route.anml.j2", route_domain_context(mission, selection, counted)
+    )
     problem = render_template(
-        "cohoma/route_problem.anml.j2", route_problem_context(selection, choice.symmetry)
+        "cohoma/route_problem.anml.j2", route_problem_context(selection, choice.symmetry, counted)
     )
     return (
         with_header(domain, source, "domains/cohoma/route.anml.j2"),

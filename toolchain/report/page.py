@@ -103,6 +103,7 @@ def report_html(mission: Mission, plan: ReportPlan | None = None) -> str:
             f'<p class="makespan">makespan {clock(plan.makespan)}'
             + (f" ({verdict})" if verdict else "")
             + "</p>",
+            *(f'<p class="criterion">{html.escape(line)}</p>' for line in plan.criteria),
             "<table>",
             "<tr><th>vehicle</th><th>time</th><th>step</th></tr>",
             *_rows(mission, plan),

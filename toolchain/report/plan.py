@@ -44,6 +44,8 @@ class ReportPlan:
     makespan: float
     status: str | None = None
     optimality: str | None = None
+    criteria: tuple[str, ...] = ()
+    """The further criteria's lines (the plan document's ``criteria``, makespan aside)."""
 
     @property
     def end(self) -> float:
@@ -109,7 +111,8 @@ def _checked(document: PlanDocument, mission: Mission) -> ReportPlan:
     ordered = {v: timelines[v] for v in vehicles if v in timelines}
     ends = [b.end for bars in ordered.values() for b in bars]
     makespan = float(document.makespan) if document.makespan is not None else max(ends, default=0.0)
-    return ReportPlan(ordered, makespan, document.status, document.optimality)
+    further = tuple(c for c in document.criteria if not c.startswith("makespan "))
+    return ReportPlan(ordered, makespan, document.status, document.optimality, further)
 
 
 def plan_from_doc(doc: Any, mission: Mission, file: str = "<plan>") -> ReportPlan:

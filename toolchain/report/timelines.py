@@ -78,6 +78,7 @@ def draw_timelines(
     """One row per vehicle, the time axis and the makespan; returns the height used."""
     area = sub(svg, "g", class_="timelines", data_makespan=plan.makespan)
     verdict = f" ({plan.optimality or plan.status})" if plan.optimality or plan.status else ""
+    verdict += "".join(f" · {line.split(' (')[0]}" for line in plan.criteria)
     put_text(area, 16, top + 20, "Plan", {"class": "title"})
     put_text(
         area, 64, top + 20, f"makespan {_minutes(plan.makespan)}{verdict}", {"class": "subtitle"}

@@ -1,0 +1,170 @@
+"""The mission's objective criteria (``[objective] minimize``, docs/mission.md "Objective"):
+their names and checks, each one's value for a plan (computed from the mission and the
+plan's actions, not from the planner), and what the models count for them.
+
+The makespan comes first; each further criterion is minimized in a further solve with the
+earlier ones held at their optimum (``toolchain/pipeline/planning.py``). Aries 0.5 takes one
+metric per solve and action costs that are constant integers only (a cost ``dur(a, f, t)``
+is refused: "Condition failed: kind(cost) == Constant"), so a distance is an integer fluent
+that each move and exploration increases, minimized as its final value.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+from toolchain.mission import Mission
+from toolchain.plan import Plan
+from toolchain.simplify import role_of
+
+CRITERIA: dict[str, str] = {
+    "makespan": "makespan",
+    "robot_distance": "robot distance",
+    "human_distance": "humans' walking distance",
+    "actions": "number of actions",
+    "energy": "energy",
+}
+"""Each criterion and how the plan's text names it."""
+
+COUNTERS: dict[str, str] = {
+    "robot_distance": "robot_distance",
+    "human_distance": "human_distance",
+}
+"""The criteria the models count in an integer fluent (of this name), by criterion."""
+
+
+@dataclass(frozen=True)
+class CriterionResult:
+    """One criterion's value in the plan shown, and what holds about it."""
+
+    criterion: str
+    value: Fraction
+    proven: bool
+    optimality: str
+    first: Fraction | None = None
+    """The value in the makespan-only plan (None for the makespan itself)."""
+    seconds: float | None = None
+    """How long its solve took (None for the makespan: that is the plan's own solve)."""
+
+    @property
+    def label(self) -> str:
+        return CRITERIA[self.criterion]
+
+    def shown(self, mission: Mission, amount: Fraction | None = None) -> str:
+        """The value as the operator reads it: ``28:00``, ``1400 m``, ``9``."""
+        from toolchain.present import clock
+
+        amount = self.value if amount is None else amount
+        if self.criterion == "makespan":
+            return clock(amount * mission.units.time)
+        if self.criterion in COUNTERS:
+            return f"{_number(amount * mission.units.length)} m"
+        return _number(amount)
+
+    def line(self, mission: Mission) -> str:
+        """``robot distance 1400 m (optimal within depth 7 …; makespan-only plan: 2000 m)``."""
+        extra = ""
+        if self.first is not None and self.first != self.value:
+            extra = f"; the makespan's plan: {self.shown(mission, self.first)}"
+        return f"{self.label} {self.shown(mission)} ({self.optimality}{extra})"
+
+    def to_json(self, mission: Mission) -> dict[str, object]:
+        """The document's ``criteria[]`` entry (docs/plan.md)."""
+        unit = "min" if self.criterion == "makespan" else "m" if self.criterion in COUNTERS else ""
+        scale = (
+            mission.units.time
+            if self.criterion == "makespan"
+            else mission.units.length
+            if self.criterion in COUNTERS
+            else Fraction(1)
+        )
+        out: dict[str, object] = {
+            "criterion": self.criterion,
+            "value": _json_number(self.value * scale),
+            "unit": unit,
+            "proven": self.proven,
+            "optimality": self.optimality,
+        }
+        if self.first is not None:
+            out["makespan_plan_value"] = _json_number(self.first * scale)
+        if self.seconds is not None:
+            out["seconds"] = round(self.seconds, 2)
+        return out
+
+
+def _number(value: Fraction) -> str:
+    return str(value.numerator) if value.denominator == 1 else f"{float(value):g}"
+
+
+def _json_number(value: Fraction) -> int | float:
+    return value.numerator if value.denominator == 1 else float(value)
+
+
+def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int | None, str] | None:
+    """The first problem of a ``minimize`` list (the index of the entry, and the message)."""
+    seen: set[str] = set()
+    for index, name in enumerate(names):
+        if name not in CRITERIA:
+            close = difflib.get_close_matches(name, list(CRITERIA), n=1)
+            hint = f"did you mean '{close[0]}'? " if close else ""
+            return index, f"unknown criterion '{name}' ({hint}known: {', '.join(CRITERIA)})"
+        if name in seen:
+            return index, f"'{name}' is listed twice"
+        if name == "energy" and not batteries:
+            return index, "the energy criterion needs batteries, which hanml does not model yet"
+        seen.add(name)
+    if names[0] != "makespan":
+        return 0, (
+            "the makespan comes first: each further criterion is minimized with the "
+            "makespan held at its optimum"
+        )
+    return None
+
+
+class Distances:
+    """How far each move of a plan takes its vehicle. ``complete``: the model's robots move
+    on the complete graph (optimized and route models), a move the fastest way, and of the
+    fastest ways a shortest one (:meth:`Mission.complete_distances`); else (natural) a move
+    is one edge. Walks and explorations go along one edge."""
+
+    def __init__(self, mission: Mission, complete: bool) -> None:
+        self.mission = mission
+        self.complete = complete
+        self._tables: dict[str, dict[tuple[str, str], Fraction]] = {}
+
+    def move(self, vehicle: str, f: str, t: str, explore: bool = False) -> Fraction:
+        kind = self.mission.kind_of(vehicle)
+        if self.complete and kind.robot and not explore:
+            if kind.name not in self._tables:
+                self._tables[kind.name] = self.mission.complete_distances(kind)
+            return self._tables[kind.name][(f, t)]
+        return Fraction(self.mission.edge((f, t)).length)
+
+    def exact(self) -> bool:
+        """Whether a robot's one move travels no further than any way between its ends (so
+        minimizing over the model's moves loses no shorter plan)."""
+        if not self.complete:
+            return True
+        return all(self.mission.fastest_is_shortest(k) for k in self.mission.robot_kinds)
+
+    def value(self, criterion: str, plan: Plan) -> Fraction:
+        """The criterion's value for ``plan``: the makespan in time units, distances in
+        length units, actions counted."""
+        if criterion == "makespan":
+            return plan.makespan
+        if criterion == "actions":
+            return Fraction(len(plan.actions))
+        if criterion in COUNTERS:
+            humans = criterion == "human_distance"
+            total = Fraction(0)
+            for action in plan.actions:
+                role = role_of(action)
+                if role is None or role.kind not in ("move", "explore") or role.humans != humans:
+                    continue
+                who, f, t = action.arguments
+                total += self.move(who, f, t, explore=role.kind == "explore")
+            return total
+        raise ValueError(f"no value for the criterion {criterion!r}")
