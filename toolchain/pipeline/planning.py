@@ -219,24 +219,27 @@ def plan(
     """
     import time
 
-    from toolchain.simplify import simplify
-    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
-    from toolchain.validate import check_plan
-    from toolchain.validate.minimal import minimize
-
     started = time.monotonic() if started is None else started
     note = None
+    loaded = None  # the mission, read once
     if model is None:
         model = FALLBACK_MODEL
         if _mission_input(inputs) and not optimize:
-            choice = mission_model(load_mission(Path(inputs[0])), None)
+            loaded = load_mission(Path(inputs[0]))
+            choice = mission_model(loaded, None)
             model, note = choice.name, choice.note
     if model == "route" and _mission_input(inputs):
         from toolchain.pipeline.routing import route_job
 
         if optimize:
             raise HanmlError("--optimize rewrites planning files; the route model is not one")
-        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started)
+        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started, loaded)
+    # unified_planning and the Aries client only now: the route model may need neither
+    from toolchain.simplify import simplify
+    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
+    from toolchain.validate import check_plan
+    from toolchain.validate.minimal import minimize
+
     checked, title, mission = planning_model(inputs, model)
     further = mission.minimize[1:] if mission is not None and mode != "first" else ()
     if mission is not None and max_depth is None and mode != "first":

@@ -128,16 +128,19 @@ def route_job(
     on_plan: Callable[[Fraction, float], None] | None,
     on_bound: Callable[[Fraction], None] | None,
     started: float | None = None,
+    mission: Mission | None = None,
 ) -> PlanJob:
-    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict."""
+    """``hanml plan MISSION --model route``: the plan, simplified, with its verdict
+    (``mission``: the one at ``path``, when it was read already)."""
     from toolchain.pipeline.planning import PlanJob
     from toolchain.pipeline.sources import load_mission
     from toolchain.simplify import simplify
-    from toolchain.solve import DEFAULT_TIMEOUT
 
-    mission = load_mission(path)
+    mission = load_mission(path) if mission is None else mission
     further = mission.minimize[1:] if mode != "first" else ()
-    if timeout is None:  # the default limit is per criterion; a given one is the total
+    if timeout is None and further:  # the default limit is per criterion; a given one is all
+        from toolchain.solve import DEFAULT_TIMEOUT
+
         timeout = DEFAULT_TIMEOUT * (1 + len(further))
     started = time.monotonic() if started is None else started
     run = plan_route(
@@ -156,6 +159,7 @@ def route_job(
     if further and validation.valid:
         from toolchain.validate import check_plan
 
+        assert timeout is not None  # set above when there are further criteria
         lex = route_criteria(mission, path, run, mode, started + timeout)
         solved = lex.solved
         if lex.model is not None:
