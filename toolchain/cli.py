@@ -221,6 +221,7 @@ def render(
         typer.Option(
             "--model",
             "-m",
+            metavar="MODEL",
             show_default=False,
             help="natural, optimized or route (default: route, or optimized where the route "
             "model cannot plan the mission, with a note saying why).",
@@ -323,6 +324,7 @@ ModelOpt = Annotated[
     typer.Option(
         "--model",
         "-m",
+        metavar="MODEL",
         show_default=False,
         help="For a mission: natural, optimized or route (default: route, or optimized where "
         "the route model cannot plan the mission, with a note saying why).",
