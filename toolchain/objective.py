@@ -114,7 +114,10 @@ def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int |
         if name in seen:
             return index, f"'{name}' is listed twice"
         if name == "energy" and not batteries:
-            return index, "the energy criterion needs batteries, which hanml does not model yet"
+            return (
+                index,
+                "the energy criterion is not available yet (batteries are modelled, their total use is not a criterion)",
+            )
         seen.add(name)
     if names[0] != "makespan":
         return 0, (

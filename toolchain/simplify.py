@@ -28,7 +28,7 @@ from typing import Any, Literal
 
 from toolchain.plan import Plan, TimedAction
 
-StepKind = Literal["move", "explore", "secure", "action"]
+StepKind = Literal["move", "explore", "secure", "recharge", "action"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,7 @@ ROLES: dict[str, Role] = {
     "explore_ground": Role("explore", mode="ground"),
 }
 SECURE_PREFIX = "secure_"
+RECHARGE = "recharge"  # recharge(robot, location): the battery filled (docs/mission.md)
 
 
 def role_of(action: TimedAction) -> Role | None:
@@ -53,6 +54,8 @@ def role_of(action: TimedAction) -> Role | None:
         return ROLES[action.name]
     if action.name.startswith(SECURE_PREFIX) and len(action.arguments) == 3:
         return Role("secure")
+    if action.name == RECHARGE and len(action.arguments) == 2:
+        return Role("recharge")
     return None
 
 
@@ -156,6 +159,13 @@ def simplify(
             )
             timelines.setdefault(owner, []).append(
                 Step(owner, "action", start, end, action.call, actions=(action,))
+            )
+            continue
+        if role.kind == "recharge":
+            robot, place = action.arguments
+            text = f"{robot} recharges at {place}"
+            timelines[robot].append(
+                Step(robot, "recharge", start, end, text, target=place, actions=(action,))
             )
             continue
         vehicle, origin, target = action.arguments

@@ -23,7 +23,7 @@ from toolchain.document.positions import JsonPath, Locator, limited, path_text
 from toolchain.document.write import SCHEMA_VERSION
 from toolchain.plan import DecompositionNode, Plan, TimedAction, fmt_time
 
-STEP_KINDS = ("move", "explore", "secure", "action")
+STEP_KINDS = ("move", "explore", "secure", "recharge", "action")
 MODES = ("air", "ground")
 HINT = "a plan is what `hanml plan --json` prints (docs/plan.md)"
 TEXT_HINT = f"{HINT}, or lines 'START: name(args) [D]'"

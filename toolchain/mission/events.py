@@ -29,10 +29,10 @@ from toolchain.mission.load import (
     too_deep_toml,
 )
 from toolchain.mission.locate import KeyPath, format_path, locate
-from toolchain.mission.model import MODES, Edge, Goal, Mission, Mode, Obstacle, Vehicle
+from toolchain.mission.model import MODES, Batteries, Edge, Goal, Mission, Mode, Obstacle, Vehicle
 from toolchain.mission.write import to_toml
 
-EventKind = Literal["reported", "explored", "detected", "secured", "lost", "objective"]
+EventKind = Literal["reported", "explored", "detected", "secured", "lost", "objective", "battery"]
 EVENT_KINDS: tuple[EventKind, ...] = (
     "reported",
     "explored",
@@ -40,6 +40,7 @@ EVENT_KINDS: tuple[EventKind, ...] = (
     "secured",
     "lost",
     "objective",
+    "battery",
 )
 TOP_KEYS = ("mission", "name", "event")
 _KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # kind -> (required, optional)
@@ -49,6 +50,7 @@ _KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # kind -> (requir
     "secured": (("obstacle",), ("by",)),
     "lost": (("vehicle",), ()),
     "objective": (("vehicle", "at"), ()),
+    "battery": (("vehicle", "level"), ()),
 }
 _NUMBERED = re.compile(r"(.*?)(\d+)\Z")
 
@@ -115,7 +117,15 @@ class NewObjective(_Event):
     at: str
 
 
-Event = Reported | Explored | Detected | Secured | Lost | NewObjective
+@dataclass(frozen=True)
+class BatteryLevel(_Event):
+    """A robot's battery was measured at ``level`` (in the mission's battery unit)."""
+
+    vehicle: str
+    level: int
+
+
+Event = Reported | Explored | Detected | Secured | Lost | NewObjective | BatteryLevel
 
 
 @dataclass(frozen=True)
@@ -247,6 +257,12 @@ class _Reader:
         modes = self.modes(item, path) if "mode" in item else None
         if kind == "detected" and s["obstacle"] is not None:
             self.check_name((*path, "obstacle"), s["obstacle"])
+        level = item.get("level")
+        if "level" in item and (isinstance(level, bool) or not isinstance(level, int)):
+            self.error(
+                (*path, "level"),
+                f"expected a whole number of battery units, got {_describe(level)}",
+            )
         if len(self.errors) > before:
             return None
         common: dict[str, Any] = {"index": index, "note": note}
@@ -261,6 +277,8 @@ class _Reader:
             return Secured(str(s["obstacle"]), s["by"], **common)
         if kind == "lost":
             return Lost(str(s["vehicle"]), **common)
+        if kind == "battery":
+            return BatteryLevel(str(s["vehicle"]), int(item["level"]), **common)
         return NewObjective(str(s["vehicle"]), str(s["at"]), **common)
 
     def pair(self, item: Mapping[str, Any], path: KeyPath) -> tuple[str, str] | None:
@@ -382,6 +400,7 @@ class _State:
             "ground": list(mission.explored_ground),
         }
         self.goals = {g.vehicle: g.at for g in mission.objective}
+        self.charges: dict[str, int] = {}  # robot -> its measured battery level
         self.detections: dict[str, int] = {}  # obstacle -> index of its first detection
         for e in events.events:
             if isinstance(e, Detected):
@@ -405,8 +424,21 @@ class _State:
             explored_air=tuple(self.explored["air"]),
             explored_ground=tuple(self.explored["ground"]),
             objective=tuple(Goal(v, at) for v, at in self.goals.items()),
+            batteries=self.batteries(),
             file="",
         )
+
+    def batteries(self) -> Batteries | None:
+        """The batteries of the robots still in the mission, at their measured levels."""
+        b = self.base.batteries
+        if b is None:
+            return None
+        robots = tuple(
+            (name, replace(battery, initial=self.charges.get(name, battery.initial)))
+            for name, battery in b.robots
+            if name in self.vehicles
+        )
+        return replace(b, robots=robots)
 
     # ------------------------------------------------------------------ references
 
@@ -465,6 +497,8 @@ class _State:
             self.secure(event, path)
         elif isinstance(event, Lost):
             self.lose(event, path)
+        elif isinstance(event, BatteryLevel):
+            self.battery(event, path)
         else:
             self.objective(event, path)
 
@@ -589,6 +623,28 @@ class _State:
         self.changes.append(f"{vehicle.name} lost: removed from the mission")
         if self.goals.pop(vehicle.name, None) is not None:
             self.changes.append(f"objective of {vehicle.name} dropped")
+
+    def battery(self, event: BatteryLevel, path: KeyPath) -> None:
+        robot = self.robot((*path, "vehicle"), event.vehicle)
+        if robot is None:
+            return
+        battery = self.base.battery(robot.name)
+        if battery is None:
+            self.error(
+                (*path, "vehicle"),
+                f"{robot.name} has no battery in the mission (add one under [batteries])",
+            )
+        elif not 0 <= event.level <= battery.capacity:
+            self.error(
+                (*path, "level"),
+                f"{robot.name}'s battery level {event.level} is out of range: from 0 to its "
+                f"capacity {battery.capacity}",
+            )
+        else:
+            before = self.charges.get(robot.name, battery.initial)
+            if before != event.level:
+                self.changes.append(f"{robot.name}'s battery at {event.level} (was {before})")
+            self.charges[robot.name] = event.level
 
     def objective(self, event: NewObjective, path: KeyPath) -> None:
         vehicle = self.vehicle((*path, "vehicle"), event.vehicle)

@@ -17,6 +17,7 @@ import networkx as nx
 
 from toolchain.chronicles import typecheck
 from toolchain.diagnostics import NESTING_LIMIT, too_deep
+from toolchain.mission.battery import read_batteries
 from toolchain.mission.errors import MissionDiagnostic, MissionError
 from toolchain.mission.locate import KeyPath, format_path, locate
 from toolchain.mission.model import (
@@ -60,6 +61,7 @@ TOP_KEYS = (
     "obstacles",
     "explored",
     "objective",
+    "batteries",
 )
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _QUANTITY = re.compile(r"\s*([0-9][0-9./]*)?\s*([a-z]+)\s*\Z")
@@ -372,6 +374,7 @@ class _Reader(_Tables):
             explored_ground=explored_ground,
             objective=tuple(self.objective(data)),
             minimize=self.minimize(data, edges),
+            batteries=read_batteries(self, data, kinds, vehicles),
             file=self.file,
         )
         if graph_ok:
@@ -630,7 +633,7 @@ class _Reader(_Tables):
                     return ("makespan",)
         return tuple(value)
 
-    batteries = False  # no battery model yet: the energy criterion is refused
+    batteries = False  # energy (total battery use) is not a criterion yet: refused
 
     def objective(self, data: Table) -> list[Goal]:
         t = self.table(data.get("objective", {}), ("objective",), None)

@@ -120,6 +120,39 @@ class Obstacle:
 
 
 @dataclass(frozen=True)
+class Battery:
+    """One robot's battery, in the mission's battery unit (whole numbers: no tolerance).
+
+    ``move``, ``explore`` and ``secure`` are consumptions per time unit of the activity;
+    ``move_per_length`` and ``explore_per_length``, when given, are per length unit instead
+    (they replace ``move`` / ``explore``). A recharge always fills the battery and takes
+    ``recharge_duration`` time units."""
+
+    capacity: int
+    reserve: int
+    initial: int
+    move: Fraction = Fraction(0)
+    explore: Fraction = Fraction(0)
+    secure: Fraction = Fraction(0)
+    move_per_length: Fraction | None = None
+    explore_per_length: Fraction | None = None
+    recharge_duration: int = 0
+
+
+@dataclass(frozen=True)
+class Batteries:
+    """The mission's batteries: each robot's (robots not named have none), where robots
+    recharge, and the unit the numbers are in (a label)."""
+
+    robots: tuple[tuple[str, Battery], ...]
+    charging: tuple[str, ...] = ()
+    unit: str = "Wh"
+
+    def of(self, robot: str) -> Battery | None:
+        return next((b for name, b in self.robots if name == robot), None)
+
+
+@dataclass(frozen=True)
 class Goal:
     """Where a vehicle (a human group) must be at the end."""
 
@@ -157,6 +190,7 @@ class Mission:
     objective: tuple[Goal, ...] = ()
     minimize: tuple[str, ...] = ("makespan",)
     """The criteria, most important first (``[objective] minimize``; toolchain/objective.py)."""
+    batteries: Batteries | None = None
     file: str = field(default="", compare=False)
 
     # ------------------------------------------------------------------ lookups
@@ -245,6 +279,40 @@ class Mission:
         if k.name not in e.kinds:
             raise ValueError(f"{k.name} may not use edge {e} (allowed: {', '.join(e.kinds)})")
         return math.ceil(e.length / k.explore_speed)
+
+    # ------------------------------------------------------------------ batteries
+
+    def battery(self, robot: str | Vehicle) -> Battery | None:
+        """The robot's battery, or None (no battery: it never runs out)."""
+        name = robot.name if isinstance(robot, Vehicle) else robot
+        return self.batteries.of(name) if self.batteries else None
+
+    def move_use(self, robot: str | Vehicle, length: Fraction, minutes: int) -> int:
+        """Battery used by a move of ``length`` taking ``minutes``: whole units, rounded up."""
+        b = self.battery(robot)
+        if b is None:
+            return 0
+        if b.move_per_length is not None:
+            return math.ceil(b.move_per_length * length)
+        return math.ceil(b.move * minutes)
+
+    def explore_use(self, robot: str | Vehicle, edge: Edge | tuple[str, str]) -> int:
+        """Battery used by exploring ``edge``: whole units, rounded up."""
+        b = self.battery(robot)
+        if b is None:
+            return 0
+        e = self.edge(edge)
+        if b.explore_per_length is not None:
+            return math.ceil(b.explore_per_length * e.length)
+        vehicle = robot if isinstance(robot, Vehicle) else self.vehicle(robot)
+        return math.ceil(b.explore * self.explore_duration(vehicle.kind, e))
+
+    def secure_use(self, robot: str | Vehicle, obstacle_type: str) -> int:
+        """Battery used by securing an obstacle of ``obstacle_type``: whole units, rounded up."""
+        b = self.battery(robot)
+        if b is None:
+            return 0
+        return math.ceil(b.secure * self.obstacle_type(obstacle_type).secure_duration)
 
     def is_explored(self, edge: Edge | tuple[str, str], mode: Mode) -> bool:
         e = self.edge(edge)

@@ -115,4 +115,26 @@ def to_toml(mission: Mission) -> str:
     out += [f"{_key(g.vehicle)} = {_value(g.at)}" for g in mission.objective]
     if mission.minimize != ("makespan",):
         out.append(f"minimize = {_value(list(mission.minimize))}")
+    out += _batteries(mission)
     return "\n".join(out) + "\n"
+
+
+def _batteries(mission: Mission) -> list[str]:
+    """``[batteries]`` with one table per robot (the kinds' values resolved)."""
+    b = mission.batteries
+    if b is None:
+        return []
+    out = ["", "[batteries]", f"unit = {_value(b.unit)}", f"charging = {_value(list(b.charging))}"]
+    for robot, battery in b.robots:
+        out += ["", f"[batteries.{_key(robot)}]"]
+        out += [f"{key} = {getattr(battery, key)}" for key in ("capacity", "reserve", "initial")]
+        for key in ("move", "explore"):
+            per_length = getattr(battery, f"{key}_per_length")
+            if per_length is not None:
+                out.append(f"{key}_per_length = {_number(per_length)}")
+            else:
+                out.append(f"{key} = {_number(getattr(battery, key))}")
+        out.append(f"secure = {_number(battery.secure)}")
+        if battery.recharge_duration:
+            out.append(f"recharge_duration = {battery.recharge_duration}")
+    return out

@@ -6,6 +6,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import pairwise
 from typing import Any, Literal
 
 from toolchain.diagnostics import HanmlError
@@ -81,6 +82,7 @@ def domain_context(
         "obstacle_types": obstacle_types,
         "has_remote": any(not t.on_site for t in mission.obstacle_types),
         "has_on_site": any(t.on_site for t in mission.obstacle_types),
+        "battery": has_batteries(mission),
         "tight": tight,
         "crowded": bool(crowded(mission)),
         "counters": list(counted),
@@ -96,6 +98,52 @@ def crowded(mission: Mission) -> dict[str, list[str]]:
     for o in mission.unsecured_obstacles:
         at[o.at].append(o.name)
     return {place: names for place, names in at.items() if len(names) > 1}
+
+
+def has_batteries(mission: Mission) -> bool:
+    """Whether some robot of the mission has a battery (the models then track charges)."""
+    return bool(mission.batteries and mission.batteries.robots)
+
+
+def path_length(mission: Mission, kind: str, f: str, t: str) -> Fraction:
+    """The length of the shortest-duration route from ``f`` to ``t`` (what a complete-graph
+    move travels)."""
+    import networkx as nx
+
+    graph = mission.graph(kind)
+    route = nx.dijkstra_path(graph, f, t)
+    return sum((graph.edges[a, b]["edge"].length for a, b in pairwise(route)), Fraction(0))
+
+
+def battery_facts(mission: Mission, dur: list[Fact], explore: list[Fact]) -> list[Fact]:
+    """Each robot's battery as integer constants, and its initial charge (the robots without
+    a battery get 0 everywhere: they use nothing and never recharge)."""
+    assert mission.batteries is not None
+    out: list[Fact] = []
+    robots = {r.name: r for r in mission.robots}
+    for r in mission.robots:
+        b = mission.battery(r)
+        out.append(Fact("capacity", (r.name,), str(b.capacity if b else 0)))
+        out.append(Fact("reserve", (r.name,), str(b.reserve if b else 0)))
+        out.append(Fact("recharge_dur", (r.name,), str(max(1, b.recharge_duration) if b else 1)))
+    for fact in dur:
+        robot = robots.get(fact.args[0])
+        if robot is not None:
+            f, t = fact.args[1:]
+            length = path_length(mission, robot.kind, f, t)
+            use = mission.move_use(robot, length, int(fact.value))
+            out.append(Fact("move_use", fact.args, str(use)))
+    for fact in explore:
+        if fact.name == "edur":
+            use = mission.explore_use(fact.args[0], fact.args[1:])  # type: ignore[arg-type]
+            out.append(Fact("explore_use", fact.args, str(use)))
+    for o in mission.obstacles:
+        secured_by = mission.obstacle_type(o.type).secured_by
+        for r in mission.robots:
+            if r.kind in secured_by:
+                out.append(Fact("secure_use", (r.name, o.name), str(mission.secure_use(r, o.type))))
+    out += [Fact("charger", (loc,)) for loc in mission.batteries.charging]
+    return out
 
 
 def worth_exploring(mission: Mission, edge: Edge, mode: str) -> bool:
@@ -187,6 +235,10 @@ def problem_context(
                 initial.append(Fact(f"explored_{mode}", (f, t)))
     initial += [Fact("clear", (o.at,), "false") for o in mission.unsecured_obstacles]
     initial += [Fact("secured", (o.name,)) for o in mission.obstacles if o.secured]
+    batteries = battery_facts(mission, dur, explore) if has_batteries(mission) else []
+    for r in mission.robots if batteries else ():
+        b = mission.battery(r)
+        initial.append(Fact("charge", (r.name,), str(b.initial if b else 0)))
 
     return {
         "mission": mission.name,
@@ -197,6 +249,7 @@ def problem_context(
         "dist": dist,
         "explore": explore,
         "obstacles": obstacles,
+        "batteries": batteries,
         "initial": initial,
         "goals": [{"vehicle": g.vehicle, "at": g.at} for g in mission.objective],
         "vehicles": [v.name for v in mission.vehicles],

@@ -11,6 +11,8 @@ from toolchain.render.environment import ROOT
 
 REFERENCE_STEPS = ("step1", "step2", "step3")
 DOMAIN_SOURCE = "problems/cohoma/step1.toml"
+BATTERY_SOURCE = "problems/cohoma/battery.toml"
+BATTERY_MODELS: tuple[ModelName, ...] = ("natural", "optimized")  # route refuses batteries
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,11 @@ def goldens(domains_only: bool = False) -> list[Golden]:
             for step in REFERENCE_STEPS
             for m in MODELS
         ]
+        for m in BATTERY_MODELS:  # the battery reference mission: its own domain too
+            out += [
+                Golden(f"domains/cohoma/{m}.battery.anml", BATTERY_SOURCE, m, 0),
+                Golden(f"problems/cohoma/battery.{m}.anml", BATTERY_SOURCE, m, 1),
+            ]
     return out
 
 

@@ -103,7 +103,11 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
 
 def unsupported(mission: Mission) -> str | None:
     """Why the route model cannot plan ``mission`` (None: it can): the objective names no
-    human group."""
+    human group, or robots have batteries (its first plan, its deadline and its route set
+    would ignore charges)."""
+    if mission.batteries and mission.batteries.robots:
+        named = ", ".join(r for r, _ in mission.batteries.robots)
+        return f"robots have batteries ({named}), which it does not plan yet"
     if all(mission.kind_of(g.vehicle).robot for g in mission.objective):
         return "the objective names no human group"
     return None

@@ -18,7 +18,8 @@ beyond the timed actions and their decomposition. It checks
    exactly once, the initial chronicle's subtasks as its roots
    (:mod:`~toolchain.validate.hierarchy`);
 5. the initial chronicle's constraints and conditions (goals at its end, at the end of the
-   plan).
+   plan);
+6. batteries: no robot's ``charge`` below its ``reserve`` (:mod:`~toolchain.validate.battery`).
 
 The rooms share one :class:`~toolchain.validate.context.PlanCheck`; this module runs them
 in that order and ranks the violations by time.
@@ -34,6 +35,7 @@ from fractions import Fraction
 from toolchain.chronicles.model import Model
 from toolchain.plan import Plan
 from toolchain.validate.actions import Actions
+from toolchain.validate.battery import Batteries
 from toolchain.validate.conditions import Conditions
 from toolchain.validate.context import PlanCheck, Violation, ViolationKind
 from toolchain.validate.effects import Effects
@@ -84,6 +86,7 @@ def check_plan(model: Model, plan: Plan, *, minutes_per_unit: Fraction = Fractio
         actions.constraints(instance)
     effects.run()
     effects.conflicts()
+    Batteries(check).run()
     for instance in check.instances.values():
         for condition in instance.chronicle.conditions:
             conditions.condition(instance, condition)

@@ -42,6 +42,7 @@ ViolationKind: TypeAlias = Literal[
     "conflict",  # two effects on one state variable overlap
     "decomposition",  # the task/method tree
     "goal",  # the initial chronicle's conditions
+    "battery",  # a robot's charge below its reserve (validate/battery.py)
     "document",  # the plan document itself (ids, operator view)
     "unsupported",  # something the validator cannot check (never silently passed)
 ]
