@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -194,6 +194,21 @@ def advance(
 # -------------------------------------------------------------------------- reports
 
 
+def _charges(
+    mission_path: str | Path, plan_path: str | Path
+) -> dict[str, tuple[tuple[float, float], ...]]:
+    """Each robot's battery levels over the plan, in minutes, as the validator computes them
+    on the chronicles of the mission's model (the plan's actions, not its drawn steps)."""
+    from toolchain.pipeline.planning import validate_plan
+
+    job = validate_plan([mission_path], plan_path)
+    unit = job.minutes_per_unit
+    return {
+        robot: tuple((float(t * unit), float(level)) for t, level in levels)
+        for robot, levels in job.report.charges.items()
+    }
+
+
 def show(
     mission_path: str | Path,
     plan_path: str | Path | None,
@@ -220,5 +235,7 @@ def show(
     check_targets([target], force=force, inputs=inputs)
     mission = load_mission(mission_path)
     plan = read_plan(plan_path, mission) if plan_path is not None else None
+    if plan is not None and plan_path is not None and mission.batteries:
+        plan = replace(plan, charges=_charges(mission_path, plan_path))
     write_files({target: REPORT_FORMATS[suffix](mission, plan)}, force=True, inputs=inputs)
     return target

@@ -9,6 +9,7 @@ from collections.abc import Iterator
 
 from toolchain.mission import Mission
 from toolchain.present import clock
+from toolchain.report.batteries import draw_batteries
 from toolchain.report.map import draw_map
 from toolchain.report.plan import ReportPlan
 from toolchain.report.svg import (
@@ -41,6 +42,7 @@ def report_element(mission: Mission, plan: ReportPlan | None = None) -> ET.Eleme
     height = 48 + map_h
     if plan is not None:
         height += draw_timelines(svg, mission, plan, height, width)
+        height += draw_batteries(svg, mission, plan, height, width)
     height += 8
     svg.set("width", num(width))
     svg.set("height", num(height))

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +46,9 @@ class ReportPlan:
     optimality: str | None = None
     criteria: tuple[str, ...] = ()
     """The further criteria's lines (the plan document's ``criteria``, makespan aside)."""
+    charges: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
+    """Each robot's battery level (minute, level) after each change, from minute 0, as the
+    validator computes it on the chronicles (toolchain.validate.battery)."""
 
     @property
     def end(self) -> float:
@@ -57,6 +60,17 @@ class ReportPlan:
 def _bar(step: ViewStep) -> Bar:
     start, end = float(step.start), float(step.end)
     return Bar(start, end, step.kind, step.text, step.target, step.route, step.mode, step.obstacle)
+
+
+def _joined(mission: Mission, vehicle: str, a: str, b: str) -> bool:
+    """Whether a step may go from ``a`` to ``b``: an edge, or for a robot a shortest path
+    (the optimized model moves robots on the complete graph of its kind)."""
+    try:
+        mission.edge(a, b)
+        return True
+    except KeyError:
+        kind = mission.kind_of(vehicle)
+        return kind.robot and (a, b) in mission.complete_graph(kind)
 
 
 def _checked(document: PlanDocument, mission: Mission) -> ReportPlan:
@@ -91,9 +105,7 @@ def _checked(document: PlanDocument, mission: Mission) -> ReportPlan:
                 ]
             )
             for k, (a, b) in enumerate(itertools.pairwise(step.route) if good else ()):
-                try:
-                    mission.edge(a, b)
-                except KeyError:
+                if not _joined(mission, timeline.vehicle, a, b):
                     errors.append(
                         at.error(
                             (*step.path, "route", k + 1),

@@ -56,6 +56,7 @@ BAR_STYLE: dict[str, tuple[str, str]] = {  # fill, stroke
     "air": ("#a5d8ff", AIR),
     "ground": ("#e6ccb2", GROUND),
     "secure": ("#ffc9c9", DANGER),
+    "recharge": ("#d3f9d8", SAFE),
     "action": ("#f1f3f5", MUTED),
 }
 

@@ -47,6 +47,8 @@ def bar_labels(bar: Bar, vehicle: str) -> list[str]:
         labels.append(f"{bar.route[0]}–{bar.route[1]}")
     elif bar.kind == "secure" and bar.obstacle:
         labels += [f"secures {bar.obstacle}", bar.obstacle]
+    elif bar.kind == "recharge":
+        labels += ["recharges", "⚡"]
     return labels
 
 
@@ -99,13 +101,17 @@ def draw_timelines(
         tick += step
     put_text(axis, (left + right) / 2, rows_bottom + 30, "minutes from the start of the plan")
     legend_x = left
-    for key in ("humans", "move", "air", "ground", "secure", "action"):
+    keys = ["humans", "move", "air", "ground", "secure", "action"]
+    if mission.batteries:
+        keys.insert(5, "recharge")
+    for key in keys:
         label = {
             "humans": "humans walk",
             "move": "robot moves",
             "air": "explore (air)",
             "ground": "explore (ground)",
             "secure": "secure",
+            "recharge": "recharge",
             "action": "other",
         }[key]
         fill, stroke = BAR_STYLE[key]

@@ -45,7 +45,9 @@ class Batteries(Room):
     def run(self) -> None:
         if CHARGE not in self.table.fluents or RESERVE not in self.table.constants:
             return
-        for key in sorted(self.timelines.by_name.get(CHARGE, ()), key=str):
+        keys = set(self.timelines.by_name.get(CHARGE, ()))
+        keys |= set(self.world.initial_keys(CHARGE))
+        for key in sorted(keys, key=str):
             try:
                 reserve = self.world.constant((RESERVE, key[1]))
             except EvalError:
@@ -53,7 +55,11 @@ class Batteries(Room):
             if not isinstance(reserve, Fraction):
                 continue
             robot = ", ".join(str(a) for a in key[1])
-            for time, level, owner in charge_levels(self, key):
+            levels = charge_levels(self, key)
+            self.check.charges[robot] = tuple(
+                (time, level) for time, level, _ in levels if isinstance(level, Fraction)
+            )
+            for time, level, owner in levels:
                 if isinstance(level, Fraction) and level < reserve:
                     by = "" if owner == "initial" else f" ({self._call(owner)})"
                     self.violation(

@@ -29,7 +29,7 @@ Every violation is a sentence with the names and times (``mm:ss``) an operator k
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 from toolchain.chronicles.model import Model
@@ -53,6 +53,8 @@ class Report:
     actions: int
     makespan: Fraction
     hierarchy_checked: bool
+    charges: dict[str, tuple[tuple[Fraction, Fraction], ...]] = field(default_factory=dict)
+    """Each robot's battery level (time, level) after each change, from time 0."""
 
     @property
     def valid(self) -> bool:
@@ -102,4 +104,5 @@ def check_plan(model: Model, plan: Plan, *, minutes_per_unit: Fraction = Fractio
         len(plan.actions),
         plan.makespan,
         check.hierarchy_checked,
+        check.charges,
     )

@@ -180,6 +180,10 @@ class World:
 
     # -- values ------------------------------------------------------------------
 
+    def initial_keys(self, name: str) -> list[SVKey]:
+        """The state variables of ``name`` given an exact initial value."""
+        return [key for key in self._exact if key[0] == name]
+
     def initial(self, key: SVKey) -> Value | None:
         """The initial value of a state variable (None: it has none)."""
         if key in self._cache:
