@@ -16,12 +16,20 @@ when its next action starts), so a plan made for another mission is refused.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from fractions import Fraction
 
 from toolchain.mission.errors import MissionDiagnostic, MissionError
-from toolchain.mission.model import MODES, MOVES, ROOT_OBSTACLE, Edge, Mission, Mode
+from toolchain.mission.model import (
+    MODES,
+    MOVES,
+    ROOT_OBSTACLE,
+    Batteries,
+    Edge,
+    Mission,
+    Mode,
+)
 
 
 class AdvanceError(MissionError):
@@ -62,6 +70,20 @@ def _minutes(value: Fraction) -> str:
     return str(value.numerator) if value.denominator == 1 else f"{float(value):g}"
 
 
+def _charged(mission: Mission, charges: Mapping[str, int], changes: list[str]) -> Batteries | None:
+    """The mission's batteries with the robots' levels at the minute advanced to."""
+    b = mission.batteries
+    if b is None:
+        return None
+    robots = []
+    for robot, battery in b.robots:
+        level = max(0, min(battery.capacity, charges.get(robot, battery.initial)))
+        if level != battery.initial:
+            changes.append(f"{robot}'s battery at {level} {b.unit} (was {battery.initial})")
+        robots.append((robot, replace(battery, initial=level)))
+    return replace(b, robots=tuple(robots))
+
+
 def advance(
     mission: Mission,
     activities: Iterable[Activity],
@@ -69,9 +91,13 @@ def advance(
     *,
     source: str = "<plan>",
     name: str | None = None,
+    charges: Mapping[str, int] | None = None,
 ) -> Advanced:
     """The mission after the plan has run until minute ``until`` (≥ 0; past the plan's end,
-    the state at its end). Keeps the mission's name unless ``name`` is given."""
+    the state at its end). Keeps the mission's name unless ``name`` is given. ``charges``:
+    each robot's battery level at ``until`` (what the plan used, a running action's use
+    counted and a running recharge not: the conservative level), when the mission has
+    batteries."""
     actions = sorted(activities, key=lambda a: (a.start, a.end, a.ref))
     errors: list[MissionDiagnostic] = []
 
@@ -97,6 +123,17 @@ def advance(
         ref = action.ref
         if action.end < action.start:
             error(ref, f"{action.call} ends (minute {action.end}) before it starts")
+            continue
+        if action.name == "recharge" and len(action.arguments) == 2:
+            who, at = action.arguments
+            if mission.battery(who) is None:
+                error(ref, f"{action.call}: {who} has no battery in this mission")
+            elif where[who] != at:
+                error(ref, f"{action.call}: {who} is at {where[who]}, not at {at}")
+            elif action.end <= until:
+                done.append(action)
+            elif action.start < until:
+                running.append(action)
             continue
         if len(action.arguments) != 3:
             error(ref, f"{action.call}: expected 3 arguments, got {len(action.arguments)}")
@@ -190,6 +227,7 @@ def advance(
         obstacles=tuple(obstacles.values()),
         explored_air=tuple(explored["air"]),
         explored_ground=tuple(explored["ground"]),
+        batteries=_charged(mission, charges or {}, changes),
         file="",
     )
     plan_end = max((a.end for a in actions), default=Fraction(0))

@@ -87,12 +87,6 @@ def read_batteries(
         battery = _battery(reader, name, values, path, tables, bool(charging))
         if battery is not None:
             out.append((name, battery))
-    if charging and not given:
-        reader.error(
-            (*root, "charging"),
-            "charging locations given, but no robot has a battery (add a table "
-            "[batteries.KIND] or [batteries.ROBOT] with its capacity)",
-        )
     return Batteries(tuple(out), tuple(charging), unit)
 
 

@@ -166,8 +166,17 @@ def advance(
         ref = path_text(where)
         located[ref] = where
         activities.append(Activity(action.name, action.arguments, start * unit, end * unit, ref))
+    charges = None
+    if mission.batteries:  # the levels at `minute`: every change made by then
+        charges = {
+            robot: _level_at(points, minute)
+            for robot, points in charge_levels(mission_path, plan_path).items()
+            if points
+        }
     try:
-        advanced = run(mission, activities, minute, source=str(plan_path), name=name)
+        advanced = run(
+            mission, activities, minute, source=str(plan_path), name=name, charges=charges
+        )
     except AdvanceError as error:
         raise HanmlError(
             document.locator.error(located[e.key_path], e.message)
@@ -194,19 +203,42 @@ def advance(
 # -------------------------------------------------------------------------- reports
 
 
-def _charges(
+def charge_levels(
     mission_path: str | Path, plan_path: str | Path
-) -> dict[str, tuple[tuple[float, float], ...]]:
-    """Each robot's battery levels over the plan, in minutes, as the validator computes them
-    on the chronicles of the mission's model (the plan's actions, not its drawn steps)."""
+) -> dict[str, tuple[tuple[Fraction, Fraction, bool], ...]]:
+    """Each robot's battery levels over the plan, (minute, level after, whether the change
+    is at an action's start), as the validator computes them on the chronicles of the
+    mission's model (the plan's actions, not its drawn steps); minutes are the operator's
+    (an action's cleaned start or end, docs/plan.md)."""
     from toolchain.pipeline.planning import validate_plan
+    from toolchain.simplify import clean_times
 
     job = validate_plan([mission_path], plan_path)
     unit = job.minutes_per_unit
-    return {
-        robot: tuple((float(t * unit), float(level)) for t, level in levels)
-        for robot, levels in job.report.charges.items()
-    }
+    actions = {a.id: a for a in job.plan.actions}
+    out: dict[str, tuple[tuple[Fraction, Fraction, bool], ...]] = {}
+    for robot, levels in job.report.charges.items():
+        points = []
+        for time, level, owner in levels:
+            action = actions.get(owner)
+            at_start = False
+            if action is not None:
+                start, end = clean_times(action)
+                at_start = time == action.start
+                time = start if at_start else end
+            points.append((time * unit, level, at_start))
+        out[robot] = tuple(points)
+    return out
+
+
+def _level_at(points: Sequence[tuple[Fraction, Fraction, bool]], minute: Fraction) -> int:
+    """The level once the plan has run until ``minute``: a use at an action's start counts
+    once the action has started (before ``minute``), a recharge once it has ended."""
+    level = points[0][1]
+    for time, value, at_start in points:
+        if time < minute or (time == minute and not at_start):
+            level = value
+    return int(level)
 
 
 def show(
@@ -236,6 +268,8 @@ def show(
     mission = load_mission(mission_path)
     plan = read_plan(plan_path, mission) if plan_path is not None else None
     if plan is not None and plan_path is not None and mission.batteries:
-        plan = replace(plan, charges=_charges(mission_path, plan_path))
+        levels = charge_levels(mission_path, plan_path)
+        charges = {r: tuple((float(t), float(v)) for t, v, _ in p) for r, p in levels.items()}
+        plan = replace(plan, charges=charges)
     write_files({target: REPORT_FORMATS[suffix](mission, plan)}, force=True, inputs=inputs)
     return target

@@ -57,7 +57,7 @@ class Batteries(Room):
             robot = ", ".join(str(a) for a in key[1])
             levels = charge_levels(self, key)
             self.check.charges[robot] = tuple(
-                (time, level) for time, level, _ in levels if isinstance(level, Fraction)
+                (time, level, owner) for time, level, owner in levels if isinstance(level, Fraction)
             )
             for time, level, owner in levels:
                 if isinstance(level, Fraction) and level < reserve:

@@ -53,8 +53,9 @@ class Report:
     actions: int
     makespan: Fraction
     hierarchy_checked: bool
-    charges: dict[str, tuple[tuple[Fraction, Fraction], ...]] = field(default_factory=dict)
-    """Each robot's battery level (time, level) after each change, from time 0."""
+    charges: dict[str, tuple[tuple[Fraction, Fraction, str], ...]] = field(default_factory=dict)
+    """Each robot's battery level after each change (time, level, the action's id or
+    ``initial``), from time 0."""
 
     @property
     def valid(self) -> bool:

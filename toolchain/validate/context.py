@@ -107,8 +107,9 @@ class PlanCheck:
         self.by_id: dict[str, TimedAction] = {}
         self.unsupported: set[str] = set()
         self.hierarchy_checked = False
-        self.charges: dict[str, tuple[tuple[Fraction, Fraction], ...]] = {}
-        """Each robot's battery level after each change, from time 0 (validate/battery.py)."""
+        self.charges: dict[str, tuple[tuple[Fraction, Fraction, str], ...]] = {}
+        """Each robot's battery level after each change (time, level, the action's id or
+        ``initial``), from time 0 (validate/battery.py)."""
 
     # -- output ----------------------------------------------------------------------
 

@@ -1,0 +1,350 @@
+"""Batteries end to end: the mission's ``[batteries]`` (and its positioned errors), battery
+events, the models' integer charges and recharges, the reference battery mission solved by
+the real Aries, the validator naming the robot and the minute, the report's charge lines.
+
+The battery reference mission (problems/cohoma/battery.toml), reasoned by hand
+------------------------------------------------------------------------------
+H walks L1 → L2 → L3 (the only way; 12 minutes per edge, 24 in all), and every edge it
+walks must be explored by air (only uav1 can) and by ground (ugv1, no battery). uav1 has
+100 Wh, a reserve of 20 Wh, and uses 12 Wh a minute flying or exploring; exploring an edge
+takes 4 minutes (48 Wh). It recharges to full in 10 minutes at L4, 1 minute off L2.
+
+* **Without batteries: 28.** H cannot start L1–L2 before it is explored (≥ 4), then walks
+  24 minutes: ≥ 28; uav1 exploring L1–L2 (0–4) then L2–L3 (4–8) reaches it.
+* **With batteries: 32.** Both explorations cost 96 Wh > 80 Wh spendable, so a recharge
+  comes before the second one ends. Before the first one, it cannot help: uav1 starts
+  full. So after the first exploration (≥ 4) uav1 flies to L4 (≥ 1 minute: from L2; from
+  L1 5), recharges (10), flies to an end of the second edge (≥ 1: L4–L2), explores it (4):
+  the second exploration ends ≥ 4 + 1 + 10 + 1 + 4 = 20. If it is L2–L3, H walks it after
+  20: ≥ 32; if it is L1–L2, H walks both after 20: ≥ 44. The plan explore L1–L2 (0–4, 52
+  Wh left), fly to L4 (40), recharge (05–15, 100), fly to L2 (88), explore L2–L3 (16–20,
+  40), H walking L2–L3 20–32, reaches 32 and never goes below 40 Wh. So every 28 plan is
+  impossible with batteries, and every plan recharges.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import replace
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import pytest
+from typer.testing import CliRunner
+
+from tests.conftest import ROOT
+from toolchain import pipeline
+from toolchain.cli import app
+from toolchain.mission import MissionError, load_mission, parse_mission, to_toml
+from toolchain.mission.events import apply_events, parse_events
+from toolchain.pipeline.planning import plan_text
+from toolchain.render.cohoma import render_model
+
+MISSION = ROOT / "problems" / "cohoma" / "battery.toml"
+runner = CliRunner()
+
+WITHOUT_BATTERIES = 28
+WITH_BATTERIES = 32
+
+
+def _text(tail: str = "") -> str:
+    """The battery mission with its [batteries] section replaced by ``tail``."""
+    text = MISSION.read_text(encoding="utf-8")
+    return text[: text.index("[batteries]")] + tail
+
+
+BATTERIES = """[batteries]
+unit = "Wh"
+charging = ["L4"]
+recharge_duration = 10
+
+[batteries.UAV]
+capacity = 100
+reserve = 20
+move = 12
+explore = 12
+"""
+
+
+# ------------------------------------------------------------------------ the mission
+
+
+def test_the_mission_reads_each_robots_battery() -> None:
+    mission = load_mission(MISSION)
+    assert mission.batteries is not None
+    assert mission.batteries.charging == ("L4",) and mission.batteries.unit == "Wh"
+    uav = mission.battery("uav1")
+    assert uav is not None and (uav.capacity, uav.reserve, uav.initial) == (100, 20, 100)
+    assert uav.recharge_duration == 10
+    assert mission.battery("ugv1") is None  # no table for UGV or ugv1: no battery
+    assert mission.explore_use("uav1", ("L1", "L2")) == 48
+    assert mission.move_use("uav1", Fraction(1), 1) == 12
+    assert parse_mission(to_toml(mission)) == mission
+
+
+def test_a_robots_table_overrides_its_kinds_and_rates_may_be_per_length() -> None:
+    text = _text(
+        BATTERIES
+        + '\n[batteries.uav1]\ninitial = 70\nmove_per_length = "1/2"\nrecharge_duration = 7\n'
+    )
+    mission = parse_mission(text)
+    b = mission.battery("uav1")
+    assert b is not None and b.initial == 70 and b.capacity == 100
+    assert b.move_per_length == Fraction(1, 2) and b.recharge_duration == 7
+    assert mission.move_use("uav1", Fraction(3), 3) == 2  # ceil(3 / 2): whole units, up
+    assert mission.explore_use("uav1", ("L1", "L2")) == 48  # its kind's per-minute rate
+    assert parse_mission(to_toml(mission)) == mission
+
+
+@pytest.mark.parametrize(
+    ("edit", "line", "message"),
+    [
+        (("capacity = 100", "capacity = -5"), "capacity = -5", "capacity must not be negative"),
+        (
+            ("reserve = 20", "reserve = 120"),
+            "reserve = 120",
+            "uav1's reserve 120 is above its capacity 100",
+        ),
+        (
+            ("reserve = 20", "reserve = 20\ninitial = 130"),
+            "initial = 130",
+            "uav1's initial charge 130 is out of range: from 0 to its capacity 100",
+        ),
+        (
+            ('charging = ["L4"]', 'charging = ["L9"]'),
+            'charging = ["L9"]',
+            "unknown location 'L9' (known: L1…L4)",
+        ),
+        (("move = 12", "mvoe = 12"), "mvoe = 12", "unknown key 'mvoe' (expected: capacity,"),
+        (("capacity = 100", "capacity = 99.5"), "capacity = 99.5", "whole number"),
+        (("[batteries.UAV]", "[batteries.Humans]"), "[batteries.Humans]", "not a robot kind"),
+        (("[batteries.UAV]", "[batteries.UAW]"), "[batteries.UAW]", "unknown key 'UAW'"),
+        (
+            ("recharge_duration = 10\n", ""),
+            "[batteries.UAV]",
+            "missing key 'recharge_duration'",
+        ),
+    ],
+)
+def test_bad_battery_input_is_a_positioned_error_and_exit_1(
+    tmp_path: Path, edit: tuple[str, str], line: str, message: str
+) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(_text(BATTERIES.replace(*edit, 1)), encoding="utf-8")
+    with pytest.raises(MissionError) as caught:
+        load_mission(path)
+    assert any(message in e.message for e in caught.value.errors), str(caught.value)
+    result = runner.invoke(app, ["render", str(path), "-o", str(tmp_path / "out")])
+    assert result.exit_code == 1, result.output
+    number = path.read_text(encoding="utf-8").splitlines().index(line) + 1
+    out = result.output
+    assert re.search(rf"bad\.toml:{number}:\d+: error: .*{re.escape(message)}", out), out
+    assert f"{number:>5} | {line}" in out and "^" in out, out  # the line and a caret
+    assert "Traceback" not in out
+
+
+def test_a_battery_event_sets_the_measured_level_and_a_bad_one_is_positioned() -> None:
+    mission = load_mission(MISSION)
+    events = parse_events('[[event]]\nkind = "battery"\nvehicle = "uav1"\nlevel = 55\n')
+    applied = apply_events(mission, events)
+    b = applied.mission.battery("uav1")
+    assert b is not None and b.initial == 55
+    assert "uav1's battery at 55 (was 100)" in applied.changes
+    for bad, message in (
+        ('vehicle = "uav1"\nlevel = 101', "level 101 is out of range: from 0 to its capacity 100"),
+        ('vehicle = "ugv1"\nlevel = 5', "ugv1 has no battery in the mission"),
+        ('vehicle = "uav1"\nlevel = "full"', "expected a whole number of battery units"),
+    ):
+        text = f'[[event]]\nkind = "battery"\n{bad}\n'
+        with pytest.raises(MissionError) as caught:
+            apply_events(mission, parse_events(text, "ev.toml"))
+        assert message in str(caught.value) and "ev.toml:" in str(caught.value)
+
+
+def test_a_lost_robot_takes_its_battery_with_it() -> None:
+    mission = load_mission(MISSION)
+    applied = apply_events(mission, parse_events('[[event]]\nkind = "lost"\nvehicle = "uav1"\n'))
+    assert applied.mission.batteries is not None and applied.mission.batteries.robots == ()
+    assert parse_mission(to_toml(applied.mission)) == applied.mission
+
+
+# ------------------------------------------------------------------------ the models
+
+
+def test_the_models_render_charges_as_integers_with_a_recharge() -> None:
+    mission = load_mission(MISSION)
+    for model in ("natural", "optimized"):
+        domain, problem = render_model(mission, model, "battery.toml")
+        assert "fluent integer charge(Robot r);" in domain
+        assert "[start] charge(r) >= reserve(r) + explore_use(r, f, t);" in domain
+        assert "[start] charge(r) :-= explore_use(r, f, t);" in domain
+        assert "action recharge(Robot r, Location l)" in domain
+        assert "explore_use(uav1, L1, L2) := 48;" in problem
+        assert "[start] charge(uav1) := 100;" in problem and "charger(L4) := true;" in problem
+        assert "capacity(ugv1) := 0;" in problem  # no battery: nothing to use or recharge
+    # a mission without batteries renders as before (the committed step renderings check
+    # every byte; here: nothing of batteries at all)
+    step1 = load_mission(ROOT / "problems" / "cohoma" / "step1.toml")
+    assert "charge" not in "".join(render_model(step1, "optimized", "step1.toml"))
+
+
+def test_the_route_model_refuses_batteries_with_a_pointer(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["plan", str(MISSION), "--model", "route", "-q"])
+    assert result.exit_code == 1
+    assert "the route model does not plan batteries" in result.output
+    assert "use --model optimized" in result.output
+
+
+# ------------------------------------------------------------------------ solving
+
+
+def _levels(mission_path: Path, plan: Any) -> list[tuple[Fraction, int]]:
+    """uav1's charge after each of its actions, computed here from the mission's numbers
+    (not from the model or the validator): uses at the start, a recharge fills at its end."""
+    mission = load_mission(mission_path)
+    b = mission.battery("uav1")
+    assert b is not None
+    events: list[tuple[Fraction, int, str]] = []
+    for a in plan.actions:
+        if a.arguments[0] != "uav1":
+            continue
+        if a.name == "recharge":
+            events.append((a.end, 0, "full"))
+        elif a.name == "explore_air":
+            events.append((a.start, mission.explore_use("uav1", a.arguments[1:]), "use"))
+        elif a.name == "fly":
+            minutes = mission.complete_graph("UAV")[tuple(a.arguments[1:])]
+            events.append((a.start, b.move * minutes, "use"))
+    level, out = b.initial, []
+    for time, use, what in sorted(events, key=lambda e: e[0]):
+        level = b.capacity if what == "full" else level - use
+        out.append((time, level))
+    return out
+
+
+@pytest.fixture(scope="module")
+def solved() -> Any:
+    return pipeline.plan([MISSION], mode="optimal", timeout=120)
+
+
+@pytest.mark.aries
+def test_the_battery_mission_plans_with_a_recharge_and_validates(solved: Any) -> None:
+    job = solved
+    assert job.result.status == "optimal", job.result
+    assert abs(job.operator.makespan - WITH_BATTERIES) <= 1
+    assert job.validation is not None and job.validation.valid
+    recharges = [a for a in job.plan.actions if a.name == "recharge"]
+    assert [a.arguments for a in recharges] == [("uav1", "L4")]
+    levels = _levels(MISSION, job.plan)
+    assert min(level for _, level in levels) >= 20, levels
+    steps = [s.text for s in job.operator.timelines["uav1"]]
+    assert "uav1 recharges at L4" in steps
+
+
+@pytest.mark.aries
+def test_without_batteries_the_same_mission_takes_28(tmp_path: Path) -> None:
+    mission = replace(load_mission(MISSION), batteries=None)
+    path = tmp_path / "no-batteries.toml"
+    path.write_text(to_toml(mission), encoding="utf-8")
+    job = pipeline.plan([path], mode="optimal", timeout=120)
+    assert job.result.status == "optimal"
+    assert abs(job.operator.makespan - WITHOUT_BATTERIES) <= 1
+    assert not any(a.name == "recharge" for a in job.plan.actions)
+    # that plan, with the batteries, runs uav1 below its reserve
+    assert min(level for _, level in _levels(MISSION, job.plan)) < 20
+
+
+def _document(job: Any, tmp_path: Path) -> Path:
+    path = tmp_path / "plan.json"
+    path.write_text(plan_text(job, "json"), encoding="utf-8")
+    return path
+
+
+def _drained(document: Path, tmp_path: Path) -> Path:
+    """The operator deletes the recharge (and its node) from the plan: uav1 explores L2–L3
+    on what is left."""
+    data = json.loads(document.read_text(encoding="utf-8"))
+    plan = data["plan"]
+    (recharge,) = [a for a in plan["actions"] if a["name"] == "recharge"]
+    plan["actions"].remove(recharge)
+
+    def strip(node: dict[str, Any]) -> dict[str, Any]:
+        if "subtasks" in node:
+            node["subtasks"] = [
+                strip(n) for n in node["subtasks"] if n.get("action") != recharge["id"]
+            ]
+        return node
+
+    plan["decomposition"] = [strip(n) for n in plan["decomposition"]]
+    for timeline in data["vehicles"]:  # and from the operator's timelines
+        timeline["steps"] = [s for s in timeline["steps"] if s["kind"] != "recharge"]
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    return path
+
+
+@pytest.mark.aries
+def test_validate_rejects_an_edit_that_drains_the_battery(solved: Any, tmp_path: Path) -> None:
+    document = _document(solved, tmp_path)
+    ok = runner.invoke(app, ["validate", str(MISSION), str(document)])
+    assert ok.exit_code == 0, ok.output
+    edited = _drained(document, tmp_path)
+    result = runner.invoke(app, ["validate", str(MISSION), str(edited)])
+    assert result.exit_code == 1, result.output
+    # 100 - 48 (L1-L2) - 12 (to L4) - 12 (back to L2) = 28, then L2-L3 takes 48 more
+    (line,) = [s for s in result.output.splitlines() if "battery falls" in s]
+    match = re.search(
+        r"uav1's battery falls to (-?\d+) at (\d\d:\d\d) .*below its reserve 20", line
+    )
+    assert match, line
+    assert match.group(1) == "-20"
+    explore = next(
+        a
+        for a in solved.plan.actions
+        if a.name == "explore_air" and set(a.arguments[1:]) == {"L2", "L3"}
+    )
+    minutes = int(explore.start)
+    assert match.group(2).startswith(f"{minutes:02d}:"), (line, explore)
+
+
+@pytest.mark.aries
+def test_show_draws_each_robots_charge(solved: Any, tmp_path: Path) -> None:
+    document = _document(solved, tmp_path)
+    out = tmp_path / "report.svg"
+    result = runner.invoke(app, ["show", str(MISSION), str(document), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    svg = out.read_text(encoding="utf-8")
+    (chart,) = re.findall(r'<g class="battery"[^>]*>', svg)
+    assert 'data-robot="uav1"' in chart and 'data-reserve="20"' in chart
+    levels = re.search(r'data-levels="([^"]*)"', chart)
+    assert levels is not None
+    values = [float(p.split(":")[1]) for p in levels.group(1).split()]
+    assert values[0] == 100 and 100 in values[1:] and min(values) == 40  # the recharge
+    assert 'class="charge"' in svg and 'class="reserve"' in svg
+    assert 'data-robot="ugv1"' not in svg  # no battery, no chart
+    assert "bar recharge" in svg
+    # the drained edit draws the fall below the reserve
+    edited = _drained(document, tmp_path)
+    out2 = tmp_path / "drained.html"
+    result = runner.invoke(app, ["show", str(MISSION), str(edited), "-o", str(out2)])
+    assert result.exit_code == 0, result.output
+    assert 'data-lowest="-20"' in out2.read_text(encoding="utf-8")
+
+
+@pytest.mark.aries
+def test_advance_carries_the_levels_the_plan_leaves(solved: Any, tmp_path: Path) -> None:
+    document = _document(solved, tmp_path)
+    recharge = next(a for a in solved.plan.actions if a.name == "recharge")
+    after = int(recharge.end) + 0  # the recharge has ended by then (cleaned times)
+    out = tmp_path / "later.toml"
+    result = runner.invoke(
+        app, ["advance", str(MISSION), str(document), "--until", str(after), "-o", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    b = load_mission(out).battery("uav1")
+    assert b is not None and b.initial in (100, 88)  # full; or the flight back has started
+    out0 = tmp_path / "start.toml"
+    runner.invoke(app, ["advance", str(MISSION), str(document), "--until", "0", "-o", str(out0)])
+    assert load_mission(out0).battery("uav1") == load_mission(MISSION).battery("uav1")
