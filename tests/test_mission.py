@@ -438,7 +438,7 @@ def test_unknown_and_missing_keys(tmp_path: Path) -> None:
     top = "name, units, locations, edges, kinds, vehicles, obstacle_types, obstacles, explored"
     keys = "name, move, robot, speed, pace, explores, explore_speed, explore_pace"
     assert [(e.key_path, e.message) for e in found] == [
-        ("egdes", f"unknown key 'egdes' (expected: {top}, objective)"),
+        ("egdes", f"unknown key 'egdes' (expected: {top}, objective, batteries)"),
         ("kinds[0]", "missing key 'speed' (or 'pace')"),
         ("kinds[0].lenght", f"unknown key 'lenght' (expected: {keys})"),
     ]

@@ -385,7 +385,7 @@ def test_shape_errors(tmp_path: Path, write_file: WriteFile) -> None:
     for expected in [
         f"{events}:1:10: error: mision: unknown key 'mision' (expected: mission, name, event)",
         f"{events}:4:8: error: event[0].kind: unknown event kind 'found' (known: reported,"
-        " explored, detected, secured, lost, objective)",
+        " explored, detected, secured, lost, objective, battery)",
         f"{events}:9:11: error: event[1].between: self-loop: both ends are 'L1'",
         f"{events}:10:16: error: event[1].mode[1]: unknown exploration mode 'sea'"
         " (known: air, ground)",

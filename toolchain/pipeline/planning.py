@@ -265,6 +265,12 @@ def plan(
         on_plan=on_plan,
         started=started,
     )
+    limit = battery_limit(mission, model)
+    if result.status == "unsolvable" and limit is not None:
+        raise HanmlError(
+            [Diagnostic(None, f"{result.message}, {limit}", "raise the depth bound (--max-depth)")],
+            exit_code=EXIT_UNSOLVABLE,
+        )
     if result.status == "unsolvable" and checked.inexact:
         raise HanmlError(
             f"no plan for hanml's encoding of these files; that is no proof: {checked.inexact}",
@@ -280,6 +286,8 @@ def plan(
         plan_ = optimization.map_back(result.plan)
     validation = check_plan(checked, plan_, minutes_per_unit=mpu)
     verdict = _verdict(result) + (" of the optimized model" if optimization is not None else "")
+    if limit is not None and result.status == "optimal":
+        verdict += f", {limit}"
     makespan_proven = result.status == "optimal"
     solved: tuple[Solved, ...] = ()
     if mission is not None and further and validation.valid:
@@ -341,6 +349,17 @@ def plan(
         criteria=criteria,
         mission=mission,
     )
+
+
+def battery_limit(mission: Mission | None, model: str) -> str | None:
+    """What the optimized model's verdicts are relative to on a battery mission: its robots
+    move in one complete-graph move, with at most one recharge on the way (docs/model.md,
+    "Batteries"); None when nothing is left out."""
+    from toolchain.render.cohoma import has_batteries
+
+    if mission is None or model != "optimized" or not has_batteries(mission):
+        return None
+    return "among plans with at most one recharge between two steps of a robot"
 
 
 def _mission_input(inputs: Sequence[str | Path]) -> bool:
