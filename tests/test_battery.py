@@ -348,3 +348,53 @@ def test_advance_carries_the_levels_the_plan_leaves(solved: Any, tmp_path: Path)
     out0 = tmp_path / "start.toml"
     runner.invoke(app, ["advance", str(MISSION), str(document), "--until", "0", "-o", str(out0)])
     assert load_mission(out0).battery("uav1") == load_mission(MISSION).battery("uav1")
+
+
+# ------------------------------------------------------------------------ HDDL 2.1
+
+
+def test_batteries_go_to_hddl21_numeric_fluents_and_back(tmp_path: Path) -> None:
+    """ANML → HDDL 2.1 (numeric fluents, decrease, assign, comparisons) → ANML: the same
+    model as the HDDL read, and the HDDL form a fixed point."""
+    from toolchain.anml.parser import parse_files as anml_files
+    from toolchain.hddl.parser import parse_files as hddl_files
+    from toolchain.hddl.parser import parse_text
+    from toolchain.hddl.writer import write_domain, write_problem
+
+    anml = [ROOT / "domains/cohoma/optimized.battery.anml", MISSION.with_suffix(".optimized.anml")]
+    hddl = tmp_path / "hddl"
+    pipeline.convert_files(anml, "hddl", hddl)
+    domain = (hddl / "domain.hddl").read_text(encoding="utf-8")
+    problem = (hddl / "problem.hddl").read_text(encoding="utf-8")
+    assert ":numeric-fluents" in domain
+    assert "(charge ?r - Robot) - number" in domain
+    assert "(at start (>= (charge ?a) (+ (reserve ?a) (move_use ?a ?f ?t))))" in domain
+    assert "(at start (decrease (charge ?a) (move_use ?a ?f ?t)))" in domain
+    assert "(:durative-action recharge" in domain
+    assert "(at end (assign (charge ?r) (capacity ?r)))" in domain
+    assert "(= (charge uav1) 100)" in problem and "(= (reserve uav1) 20)" in problem
+    assert "(= (explore_use uav1 L1 L2) 48)" in problem and "(charger L4)" in problem
+    model = hddl_files([hddl / "domain.hddl", hddl / "problem.hddl"])
+    assert parse_text(write_domain(model) + write_problem(model)) == model  # a fixed point
+    back = tmp_path / "anml"
+    pipeline.convert_files([hddl / "domain.hddl", hddl / "problem.hddl"], "anml", back)
+    text = (back / "domain.anml").read_text(encoding="utf-8")
+    assert "charge(r) :-= explore_use(r, f, t);" in text
+    assert anml_files([back / "domain.anml", back / "problem.anml"]) == model
+    again = tmp_path / "again"
+    pipeline.convert_files([back / "domain.anml", back / "problem.anml"], "hddl", again)
+    assert hddl_files([again / "domain.hddl", again / "problem.hddl"]) == model
+
+
+@pytest.mark.aries
+def test_the_battery_missions_hddl_plans_with_a_recharge(tmp_path: Path) -> None:
+    anml = [ROOT / "domains/cohoma/optimized.battery.anml", MISSION.with_suffix(".optimized.anml")]
+    pipeline.convert_files(anml, "hddl", tmp_path)
+    files = [tmp_path / "domain.hddl", tmp_path / "problem.hddl"]
+    job = pipeline.plan(files, mode="optimal", max_depth=6, timeout=120)
+    assert job.result.status == "optimal" and WITH_BATTERIES <= job.result.makespan < 33
+    assert job.validation is not None and job.validation.valid
+    assert [a.arguments for a in job.plan.actions if a.name == "recharge"] == [("uav1", "L4")]
+    # the validator reads the battery from HDDL's functions too (a reserve nothing changes)
+    levels = [level for _, level, _ in job.validation.charges["uav1"]]
+    assert levels[0] == 100 and min(levels) == 40 and 100 in levels[1:]

@@ -245,7 +245,7 @@ def plan(
     if mission is not None and max_depth is None and mode != "first":
         from toolchain.render.cohoma import depth_bound
 
-        max_depth = depth_bound(mission)
+        max_depth = depth_bound(mission, model)  # type: ignore[arg-type]
     optimization = None
     target = checked
     if optimize:

@@ -260,7 +260,7 @@ def problem_context(
 BASE_DEPTH = 4  # freedom -> freedom_step -> freedom_once -> explore -> explore_once -> action
 
 
-def depth_bound(mission: Mission) -> int:
+def depth_bound(mission: Mission, model: ModelName = "optimized") -> int:
     """The decomposition depth to plan within, chosen from the mission.
 
     For each human group, take its fewest-hop route to the objective (on the edges humans
@@ -269,6 +269,11 @@ def depth_bound(mission: Mission) -> int:
     ``BASE_DEPTH + steps`` is enough for every robot to take that many steps, so the plan
     that follows the obvious route and everything shorter within the same budget is
     searched; the result is *optimal within that depth*.
+
+    In the natural model a robot's detour to a charging location and back is part of its
+    edge-by-edge goto: on a battery mission, that model gets twice the most hops from a
+    location to its nearest charging location on top (the optimized model's recharges ride
+    on its one-move goto: no extra depth).
     """
     import networkx as nx
 
@@ -283,7 +288,22 @@ def depth_bound(mission: Mission) -> int:
         except (nx.NetworkXNoPath, nx.NodeNotFound):
             continue
         steps = max(steps, len(route) - 1 + sum(1 for loc in route if loc in unsecured))
+    if model == "natural" and has_batteries(mission) and mission.batteries:
+        steps += 2 * _charger_hops(mission, mission.batteries.charging)
     return BASE_DEPTH + steps
+
+
+def _charger_hops(mission: Mission, chargers: tuple[str, ...]) -> int:
+    """The most edges from a location to its nearest charging location (on the edges some
+    robot may use)."""
+    import networkx as nx
+
+    graph = nx.Graph([e.ends for k in mission.robot_kinds for e in mission.edges_for(k)])
+    sources = [c for c in chargers if c in graph]
+    if not sources:
+        return 0
+    hops = nx.multi_source_dijkstra_path_length(graph, sources)
+    return int(max(hops.values(), default=0))
 
 
 def render_model(

@@ -1,8 +1,9 @@
 """Batteries: each robot's charge over the plan, checked against its reserve, in the words an
 operator reads ("uav1's battery falls to 12 at 14:00, below its reserve 20").
 
-The battery vocabulary of the file language (docs/language.md, "Batteries"): a fluent
-``charge(r)`` and a constant ``reserve(r)`` of the same arguments. The charge's timeline is
+The battery vocabulary of the CoHoMa models (docs/model.md, "Batteries"): a fluent
+``charge(r)`` and a constant ``reserve(r)`` of the same arguments (in HDDL, a function
+nothing changes). The charge's timeline is
 the one the other rooms check conditions on, built from the initial state and every effect
 of the plan (:class:`~toolchain.validate.semantics.Timelines`), so this check depends on
 the planner no more than they do; it is the one that names the robot, the level and the
@@ -43,11 +44,13 @@ class Batteries(Room):
     """The first time each robot's charge falls below its reserve."""
 
     def run(self) -> None:
-        if CHARGE not in self.table.fluents or RESERVE not in self.table.constants:
-            return
+        if CHARGE not in self.table.fluents or RESERVE not in self.table.state_vars:
+            return  # a reserve may be a fluent nothing changes (HDDL has no constants)
         keys = set(self.timelines.by_name.get(CHARGE, ()))
         keys |= set(self.world.initial_keys(CHARGE))
         for key in sorted(keys, key=str):
+            if self.timelines.of((RESERVE, key[1])):
+                continue  # a reserve the plan changes: no level to hold (the conditions hold)
             try:
                 reserve = self.world.constant((RESERVE, key[1]))
             except EvalError:
