@@ -193,7 +193,7 @@ def test_the_models_render_charges_as_integers_with_a_recharge() -> None:
 def test_the_route_model_refuses_batteries_with_a_pointer(tmp_path: Path) -> None:
     result = runner.invoke(app, ["plan", str(MISSION), "--model", "route", "-q"])
     assert result.exit_code == 1
-    assert "the route model does not plan batteries" in result.output
+    assert "robots have batteries (uav1), which it does not plan yet" in result.output
     assert "use --model optimized" in result.output
 
 
@@ -226,13 +226,14 @@ def _levels(mission_path: Path, plan: Any) -> list[tuple[Fraction, int]]:
 
 @pytest.fixture(scope="module")
 def solved() -> Any:
-    return pipeline.plan([MISSION], mode="optimal", timeout=120)
+    return pipeline.plan([MISSION], mode="optimal", timeout=120)  # route falls back: optimized
 
 
 @pytest.mark.aries
 def test_the_battery_mission_plans_with_a_recharge_and_validates(solved: Any) -> None:
     job = solved
     assert job.result.status == "optimal", job.result
+    assert "which it does not plan yet" in str(job.operator.info["note"])
     assert abs(job.operator.makespan - WITH_BATTERIES) <= 1
     assert job.validation is not None and job.validation.valid
     recharges = [a for a in job.plan.actions if a.name == "recharge"]
@@ -248,9 +249,12 @@ def test_without_batteries_the_same_mission_takes_28(tmp_path: Path) -> None:
     mission = replace(load_mission(MISSION), batteries=None)
     path = tmp_path / "no-batteries.toml"
     path.write_text(to_toml(mission), encoding="utf-8")
-    job = pipeline.plan([path], mode="optimal", timeout=120)
+    job = pipeline.plan([path], model="optimized", mode="optimal", timeout=120)
     assert job.result.status == "optimal"
     assert abs(job.operator.makespan - WITHOUT_BATTERIES) <= 1
+    route = pipeline.plan([path], mode="optimal", timeout=120)  # the default, route
+    assert route.operator.info["verdict"] == "optimal"
+    assert abs(route.operator.makespan - WITHOUT_BATTERIES) <= 1
     assert not any(a.name == "recharge" for a in job.plan.actions)
     # that plan, with the batteries, runs uav1 below its reserve
     assert min(level for _, level in _levels(MISSION, job.plan)) < 20

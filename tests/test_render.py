@@ -23,7 +23,7 @@ runner = CliRunner()
 @pytest.mark.parametrize("mission", MISSIONS, ids=lambda p: p.stem)
 def test_every_mission_renders_and_checks_clean(mission: Path, model: str, tmp_path: Path) -> None:
     if model == "route" and "[batteries" in mission.read_text(encoding="utf-8"):
-        with pytest.raises(HanmlError, match="the route model does not plan batteries"):
+        with pytest.raises(HanmlError, match="which it does not plan yet"):
             pipeline.render(mission, model, tmp_path)
         return
     written = pipeline.render(mission, model, tmp_path)
