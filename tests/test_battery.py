@@ -402,3 +402,15 @@ def test_the_battery_missions_hddl_plans_with_a_recharge(tmp_path: Path) -> None
     # the validator reads the battery from HDDL's functions too (a reserve nothing changes)
     levels = [level for _, level, _ in job.validation.charges["uav1"]]
     assert levels[0] == 100 and min(levels) == 40 and 100 in levels[1:]
+
+
+def test_replan_carries_a_measured_level_into_the_next_mission(tmp_path: Path) -> None:
+    events = ROOT / "problems" / "cohoma" / "events-battery.toml"
+    out = tmp_path / "next.toml"
+    result = runner.invoke(app, ["replan", str(MISSION), str(events), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "uav1's battery at 45 (was 100)" in result.output
+    nxt = load_mission(out)
+    b = nxt.battery("uav1")
+    assert b is not None and b.initial == 45 and b.reserve == 20
+    assert nxt.vehicle("uav1").at == "L2" and nxt.is_explored(("L1", "L2"), "air")
