@@ -84,7 +84,8 @@ def test_the_makespan_alone_by_default(tmp_path: Path) -> None:
         (
             '["makespan", "energy"]',
             '"energy"',
-            "the energy criterion is not available yet (batteries are modelled, their total use is not a criterion)",
+            "the energy criterion is not available yet (batteries are modelled, "
+            "their total use is not a criterion)",
         ),
         ("[]", "[]", "expected a non-empty array of criteria, got an array"),
         (

@@ -116,7 +116,8 @@ def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int |
         if name == "energy" and not batteries:
             return (
                 index,
-                "the energy criterion is not available yet (batteries are modelled, their total use is not a criterion)",
+                "the energy criterion is not available yet (batteries are modelled, "
+                "their total use is not a criterion)",
             )
         seen.add(name)
     if names[0] != "makespan":
