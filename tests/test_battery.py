@@ -414,3 +414,14 @@ def test_replan_carries_a_measured_level_into_the_next_mission(tmp_path: Path) -
     b = nxt.battery("uav1")
     assert b is not None and b.initial == 45 and b.reserve == 20
     assert nxt.vehicle("uav1").at == "L2" and nxt.is_explored(("L1", "L2"), "air")
+
+
+def test_a_per_length_use_counts_the_length_each_model_moves() -> None:
+    """Optimized: a move of the complete graph travels, of the fastest ways, a shortest one
+    (as the distance criteria count it); natural: one edge."""
+    mission = parse_mission(_text(BATTERIES.replace("move = 12", 'move_per_length = "5/2"')))
+    optimized = render_model(mission, "optimized", "b.toml")[1]
+    assert "move_use(uav1, L1, L3) := 20;" in optimized  # 8 length units (L1–L2–L3) × 5/2
+    assert "move_use(uav1, L1, L4) := 13;" in optimized  # ceil(5 × 5/2)
+    natural = render_model(mission, "natural", "b.toml")[1]
+    assert "move_use(uav1, L1, L2) := 10;" in natural and "move_use(uav1, L1, L3)" not in natural

@@ -6,7 +6,6 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from itertools import pairwise
 from typing import Any, Literal
 
 from toolchain.diagnostics import HanmlError
@@ -105,19 +104,13 @@ def has_batteries(mission: Mission) -> bool:
     return bool(mission.batteries and mission.batteries.robots)
 
 
-def path_length(mission: Mission, kind: str, f: str, t: str) -> Fraction:
-    """The length of the shortest-duration route from ``f`` to ``t`` (what a complete-graph
-    move travels)."""
-    import networkx as nx
-
-    graph = mission.graph(kind)
-    route = nx.dijkstra_path(graph, f, t)
-    return sum((graph.edges[a, b]["edge"].length for a, b in pairwise(route)), Fraction(0))
-
-
-def battery_facts(mission: Mission, dur: list[Fact], explore: list[Fact]) -> list[Fact]:
+def battery_facts(
+    mission: Mission, dur: list[Fact], explore: list[Fact], complete: bool
+) -> list[Fact]:
     """Each robot's battery as integer constants, and its initial charge (the robots without
-    a battery get 0 everywhere: they use nothing and never recharge)."""
+    a battery get 0 everywhere: they use nothing and never recharge). ``complete``: robots
+    move on the complete graph, a move the length of :meth:`Mission.complete_distances` (of
+    the fastest ways, a shortest one, as the distance criteria count it); else one edge."""
     assert mission.batteries is not None
     out: list[Fact] = []
     robots = {r.name: r for r in mission.robots}
@@ -130,7 +123,11 @@ def battery_facts(mission: Mission, dur: list[Fact], explore: list[Fact]) -> lis
         robot = robots.get(fact.args[0])
         if robot is not None:
             f, t = fact.args[1:]
-            length = path_length(mission, robot.kind, f, t)
+            length = (
+                mission.complete_distances(robot.kind)[(f, t)]
+                if complete
+                else mission.edge(f, t).length
+            )
             use = mission.move_use(robot, length, int(fact.value))
             out.append(Fact("move_use", fact.args, str(use)))
     for fact in explore:
@@ -235,7 +232,8 @@ def problem_context(
                 initial.append(Fact(f"explored_{mode}", (f, t)))
     initial += [Fact("clear", (o.at,), "false") for o in mission.unsecured_obstacles]
     initial += [Fact("secured", (o.name,)) for o in mission.obstacles if o.secured]
-    batteries = battery_facts(mission, dur, explore) if has_batteries(mission) else []
+    complete = model == "optimized"
+    batteries = battery_facts(mission, dur, explore, complete) if has_batteries(mission) else []
     for r in mission.robots if batteries else ():
         b = mission.battery(r)
         initial.append(Fact("charge", (r.name,), str(b.initial if b else 0)))
