@@ -42,9 +42,10 @@ domains: $(STAMP) ## regenerate domains/cohoma/{natural,optimized}.anml from the
 golden: $(STAMP) ## regenerate every committed rendering (domains and reference problems)
 	$(PY) -m toolchain.render.golden $(if $(FORCE),--force)
 
-bench: $(STAMP) ## Table 1 measured here (natural, optimized, route, hanml optimize), the second criterion's cost, the arena scale table, the size table
+bench: $(STAMP) ## Table 1 measured here (natural, optimized, route, hanml optimize), the second criterion's cost, replanning that keeps jobs, the arena scale table, the size table
 	$(PY) -m bench.bench $(BENCH_ARGS)
 	$(PY) -m bench.criteria
+	$(PY) -m bench.keep
 	$(PY) -m bench.scale $(SCALE_ARGS)
 	$(PY) -m bench.sizes
 

@@ -17,7 +17,7 @@ from tests.test_plan import makespan_only
 from toolchain import pipeline
 from toolchain.cli import app
 from toolchain.convert import Objective, convert
-from toolchain.document import read_text
+from toolchain.document import read_plan, read_text
 from toolchain.mission import load_mission, parse_mission
 from toolchain.objective import Distances, criteria_error
 from toolchain.pipeline.planning import planning_model, rendered
@@ -360,3 +360,79 @@ def test_a_further_solve_that_crashes_leaves_the_plan_in_hand(
     _, distance = job.criteria
     assert not distance.proven
     assert distance.optimality == "not improved: Aries crashed: injected; optimality not proven"
+
+
+def two_uavs(tmp_path: Path) -> Path:
+    """Step 1 with a second UAV at L1: either UAV can explore by air."""
+    text = (STEPS / "step1.toml").read_text(encoding="utf-8")
+    uav1 = '{ name = "uav1", kind = "UAV", at = "L1" },'
+    assert text.count(uav1) == 1
+    path = tmp_path / "two.toml"
+    path.write_text(text.replace(uav1, uav1 + '\n  { name = "uav2", kind = "UAV", at = "L1" },'))
+    return path
+
+
+def _jobs(plan: Plan) -> set[tuple[str, str]]:
+    return {(a.name, a.arguments[0]) for a in plan.actions if a.name.startswith("explore_")}
+
+
+@pytest.mark.aries
+def test_replanning_keeps_the_robots_jobs(tmp_path: Path) -> None:
+    """The previous plan gave the air explorations to uav2; planned afresh, they go to uav1
+    (identical robots are taken in rank order); with the previous plan, uav2 keeps them:
+    no change, proven, and the makespan stays."""
+    path = two_uavs(tmp_path)
+    fresh = pipeline.plan([path])
+    assert ("explore_air", "uav1") in _jobs(fresh.plan)
+    swapped = (
+        pipeline.plan_text(fresh, "json")
+        .replace("uav1", "uavX")
+        .replace("uav2", "uav1")
+        .replace("uavX", "uav2")
+    )
+    previous_json = tmp_path / "previous.json"
+    previous_json.write_text(swapped, encoding="utf-8")
+    previous = read_plan(previous_json).plan
+    kept = pipeline.plan([path], previous=previous)
+    assert kept.operator.makespan == fresh.operator.makespan == 28
+    span, changes, distance = kept.criteria
+    assert span.criterion == "makespan" and span.proven
+    assert changes.criterion == "changes" and changes.value == 0 and changes.proven
+    assert changes.first == 2  # the makespan's plan gave both air explorations to uav1
+    assert distance.proven and distance.value == 16
+    assert _jobs(kept.plan) == {("explore_air", "uav2"), ("explore_ground", "ugv1")}
+    assert kept.validation is not None and kept.validation.valid
+    assert "\nchanges from the previous plan 0 (proven minimal: none" in pipeline.plan_text(kept)
+
+
+@pytest.mark.aries
+def test_replan_previous_on_the_cli(tmp_path: Path) -> None:
+    """Step 2 from step 1's plan: its route (via L2, L7) needs six new jobs whatever is
+    kept, and says so."""
+    plan_json = tmp_path / "step1.json"
+    made = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), "--json"])
+    assert made.exit_code == 0, made.output
+    plan_json.write_text(made.stdout, encoding="utf-8")
+    args = ["replan", str(STEPS / "step1.toml"), str(STEPS / "events2.toml")]
+    alone = runner.invoke(
+        app, [*args, "-o", str(tmp_path / "a.toml"), "--previous", str(plan_json)]
+    )
+    assert (
+        alone.exit_code == 1
+        and "--previous gives the plan to keep: it needs --plan" in alone.output
+    )
+    result = runner.invoke(
+        app, [*args, "-o", str(tmp_path / "b.toml"), "--plan", "--previous", str(plan_json)]
+    )
+    assert result.exit_code == 0, result.output
+    assert "makespan 37:00 (optimal)" in result.output
+    assert "\nchanges from the previous plan 6 (proven minimal, the makespan held at 37:00" in (
+        result.output
+    )
+
+
+def test_changes_come_from_a_previous_plan_not_the_mission(tmp_path: Path) -> None:
+    text = with_minimize('["makespan", "changes"]')
+    (error,) = errors(tmp_path, text)
+    assert error.message.startswith("'changes' counts the changes from a previous plan")
+    assert (error.line, error.column) == position(text, '"changes"')

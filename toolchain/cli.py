@@ -373,9 +373,14 @@ def _solve_and_print(
     quiet: bool,
     output_format: str,
     optimize: bool = False,
+    previous: Path | None = None,
 ) -> None:
     """Plan, and print what the pipeline says of the plan (``pipeline.plan_output``)."""
-    extra = {"optimize": True} if optimize else {}
+    extra: dict[str, Any] = {"optimize": True} if optimize else {}
+    if previous is not None:
+        from toolchain.document import read_plan
+
+        extra["previous"] = read_plan(previous).plan
     with _progress(not quiet and sys.stderr.isatty()) as live:
         job = pipeline.plan(
             inputs,
@@ -528,6 +533,14 @@ def replan(
         bool,
         typer.Option("--plan", help="Then plan the next mission and print the plan."),
     ] = False,
+    previous: Annotated[
+        Path | None,
+        typer.Option(
+            "--previous",
+            help="With --plan: the plan made for MISSION (hanml plan --json); the new plan "
+            "keeps its robots' jobs where the makespan allows.",
+        ),
+    ] = None,
     model: ModelOpt = None,
     mode: ModeOpt = "anytime",
     timeout: TimeoutOpt = None,
@@ -544,6 +557,8 @@ def replan(
     """Apply EVENTS to MISSION and write the next mission (and plan it with --plan)."""
     check_plan_options(mode=mode, timeout=timeout, max_depth=max_depth, model=model)
     chosen = pipeline.output_format(output_format, json=as_json)
+    if previous is not None and not then_plan:
+        raise HanmlError("--previous gives the plan to keep: it needs --plan")
     job = pipeline.replan(mission, events, out, name=name, force=force)
     _report_next(job)
     if then_plan:
@@ -555,6 +570,7 @@ def replan(
             max_depth=max_depth,
             quiet=quiet,
             output_format=chosen,
+            previous=previous,
         )
 
 

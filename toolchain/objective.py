@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from toolchain.mission import Mission
-from toolchain.plan import Plan
+from toolchain.plan import Plan, TimedAction
 from toolchain.simplify import role_of
 
 CRITERIA: dict[str, str] = {
@@ -26,14 +26,19 @@ CRITERIA: dict[str, str] = {
     "human_distance": "humans' walking distance",
     "actions": "number of actions",
     "energy": "energy",
+    "changes": "changes from the previous plan",
 }
 """Each criterion and how the plan's text names it."""
 
 COUNTERS: dict[str, str] = {
     "robot_distance": "robot_distance",
     "human_distance": "human_distance",
+    "changes": "changes",
 }
 """The criteria the models count in an integer fluent (of this name), by criterion."""
+
+DISTANCES = ("robot_distance", "human_distance")
+"""The criteria counted in length units (metres shown)."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +65,7 @@ class CriterionResult:
         amount = self.value if amount is None else amount
         if self.criterion == "makespan":
             return clock(amount * mission.units.time)
-        if self.criterion in COUNTERS:
+        if self.criterion in DISTANCES:
             return f"{_number(amount * mission.units.length)} m"
         return _number(amount)
 
@@ -73,12 +78,12 @@ class CriterionResult:
 
     def to_json(self, mission: Mission) -> dict[str, object]:
         """The document's ``criteria[]`` entry (docs/plan.md)."""
-        unit = "min" if self.criterion == "makespan" else "m" if self.criterion in COUNTERS else ""
+        unit = "min" if self.criterion == "makespan" else "m" if self.criterion in DISTANCES else ""
         scale = (
             mission.units.time
             if self.criterion == "makespan"
             else mission.units.length
-            if self.criterion in COUNTERS
+            if self.criterion in DISTANCES
             else Fraction(1)
         )
         out: dict[str, object] = {
@@ -110,9 +115,15 @@ def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int |
         if name not in CRITERIA:
             close = difflib.get_close_matches(name, list(CRITERIA), n=1)
             hint = f"did you mean '{close[0]}'? " if close else ""
-            return index, f"unknown criterion '{name}' ({hint}known: {', '.join(CRITERIA)})"
+            known = ", ".join(c for c in CRITERIA if c != "changes")  # changes: --previous
+            return index, f"unknown criterion '{name}' ({hint}known: {known})"
         if name in seen:
             return index, f"'{name}' is listed twice"
+        if name == "changes":
+            return index, (
+                "'changes' counts the changes from a previous plan: hanml adds it when "
+                "`hanml replan … --plan --previous PLAN.json` gives one"
+            )
         if name == "energy" and not batteries:
             return (
                 index,
@@ -128,15 +139,71 @@ def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int |
     return None
 
 
+Job = tuple[str, str, frozenset[str]]
+"""A robot's job in a plan: (``air``/``ground``, robot, the edge's ends) for an exploration,
+(``secure``, robot, {obstacle}) for a securing."""
+
+
+def job_of(action: TimedAction) -> Job | None:
+    role = role_of(action)
+    if role is None or role.kind not in ("explore", "secure"):
+        return None
+    if role.kind == "explore":
+        robot, f, t = action.arguments
+        return (role.mode or "", robot, frozenset((f, t)))
+    robot, obstacle, _ = action.arguments
+    return ("secure", robot, frozenset((obstacle,)))
+
+
+def kept_jobs(mission: Mission, previous: Plan) -> frozenset[Job]:
+    """The previous plan's jobs that ``mission`` still needs done (the edge not yet explored
+    in that mode, the obstacle not yet secured): a new plan keeps them by giving each to the
+    same robot."""
+    secured = {o.name for o in mission.obstacles if o.secured}
+    known = {o.name for o in mission.obstacles}
+    kept = set()
+    for action in previous.actions:
+        job = job_of(action)
+        if job is None:
+            continue
+        mode, robot, what = job
+        if robot not in {v.name for v in mission.vehicles}:
+            continue
+        if mode == "secure":
+            (obstacle,) = what
+            if obstacle in known and obstacle not in secured:
+                kept.add(job)
+        elif len(what) == 2 and not mission.is_explored(tuple(sorted(what)), mode):  # type: ignore[arg-type]
+            kept.add(job)
+    return frozenset(kept)
+
+
+def with_changes(mission: Mission, previous: Plan) -> tuple[Mission, frozenset[Job]]:
+    """``mission`` minimizing the changes from ``previous`` right after the makespan, and
+    the previous plan's jobs it still needs (:func:`kept_jobs`)."""
+    import dataclasses
+
+    minimize = (mission.minimize[0], "changes", *mission.minimize[1:])
+    return dataclasses.replace(mission, minimize=minimize), kept_jobs(mission, previous)
+
+
+def sorted_jobs(jobs: frozenset[Job]) -> list[tuple[str, str, tuple[str, ...]]]:
+    return sorted((m, r, tuple(sorted(w))) for m, r, w in jobs)
+
+
 class Distances:
     """How far each move of a plan takes its vehicle. ``complete``: the model's robots move
     on the complete graph (optimized and route models), a move the fastest way, and of the
     fastest ways a shortest one (:meth:`Mission.complete_distances`); else (natural) a move
     is one edge. Walks and explorations go along one edge."""
 
-    def __init__(self, mission: Mission, complete: bool) -> None:
+    def __init__(
+        self, mission: Mission, complete: bool, kept: frozenset[Job] | None = None
+    ) -> None:
         self.mission = mission
         self.complete = complete
+        self.kept = kept
+        """The previous plan's jobs still to do (:func:`kept_jobs`), for ``changes``."""
         self._tables: dict[str, dict[tuple[str, str], Fraction]] = {}
 
     def move(self, vehicle: str, f: str, t: str, explore: bool = False) -> Fraction:
@@ -161,7 +228,11 @@ class Distances:
             return plan.makespan
         if criterion == "actions":
             return Fraction(len(plan.actions))
-        if criterion in COUNTERS:
+        if criterion == "changes":  # the robots' jobs not in the previous plan, same robot
+            kept = self.kept or frozenset()
+            jobs = [job_of(a) for a in plan.actions]
+            return Fraction(sum(1 for j in jobs if j is not None and j not in kept))
+        if criterion in ("robot_distance", "human_distance"):
             humans = criterion == "human_distance"
             total = Fraction(0)
             for action in plan.actions:

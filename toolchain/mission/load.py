@@ -606,7 +606,7 @@ class _Reader(_Tables):
     def minimize(self, data: Table, edges: Sequence[Edge]) -> tuple[str, ...]:
         """``[objective] minimize``: known criteria, each once, the makespan first; distances
         need whole edge lengths."""
-        from toolchain.objective import COUNTERS, criteria_error
+        from toolchain.objective import DISTANCES, criteria_error
 
         t = data.get("objective", {})
         if not isinstance(t, dict) or "minimize" not in t:
@@ -621,12 +621,12 @@ class _Reader(_Tables):
             index, message = problem
             self.error((*path, index) if index is not None else path, message)
             return ("makespan",)
-        if any(c in COUNTERS for c in value):
+        if any(c in DISTANCES for c in value):
             for index, edge in enumerate(edges):
                 if edge.length.denominator != 1:
                     self.error(
                         ("edges", index, "length"),
-                        f"{', '.join(c for c in value if c in COUNTERS)} counts whole length "
+                        f"{', '.join(c for c in value if c in DISTANCES)} counts whole length "
                         f"units, but the edge {edge.a}–{edge.b} is {float(edge.length):g} long "
                         "(choose a smaller length unit)",
                     )

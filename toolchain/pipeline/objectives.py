@@ -151,11 +151,17 @@ def lexicographic(
         if taken:
             assert plan is not None
             chosen, chosen_model, chosen_result = plan, counted, outcome
-        proven = taken and _proof(outcome) and scope.exact
+        # a count of none is the least there is (every counter only grows): proven outright
+        none = taken and plan is not None and distances.value(criterion, plan) == 0
+        proven = none or (taken and _proof(outcome) and scope.exact)
         first = distances.value(criterion, first_plan)
         solved.append(
             Solved(
-                criterion, proven, _verdict(outcome, taken, scope, mission, hold), first, seconds
+                criterion,
+                proven,
+                _verdict(outcome, taken, scope, mission, hold, none),
+                first,
+                seconds,
             )
         )
         if criterion in COUNTERS:
@@ -182,10 +188,14 @@ def _counted(held: list[tuple[str, int]]) -> list[str]:
     return [by_fluent[name] for name, _ in held]
 
 
-def _verdict(outcome: SolveResult, taken: bool, scope: Scope, mission: Mission, hold: int) -> str:
+def _verdict(
+    outcome: SolveResult, taken: bool, scope: Scope, mission: Mission, hold: int, none: bool
+) -> str:
     from toolchain.present import clock
 
     held = f"the makespan held at {clock(hold * mission.units.time)}"
+    if none:
+        return f"proven minimal: none, {held}"
     if taken and _proof(outcome):
         within = f" within depth {outcome.depth}" if outcome.depth is not None else ""
         if scope.exact:

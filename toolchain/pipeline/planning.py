@@ -19,7 +19,7 @@ from toolchain.simplify import OperatorPlan
 from toolchain.validate import EXIT_INVALID_PLAN
 
 if TYPE_CHECKING:  # unified_planning is imported only when solving
-    from toolchain.objective import CriterionResult
+    from toolchain.objective import CriterionResult, Job
     from toolchain.pipeline.objectives import Solved
     from toolchain.pipeline.routing import RouteRun
     from toolchain.reformulate import Optimization
@@ -122,6 +122,7 @@ def rendered(
     symmetry: bool = True,
     *,
     counted: Sequence[str] = (),
+    kept: frozenset[Job] = frozenset(),
 ) -> tuple[str, str, Model]:
     """A mission rendered with ``model`` (a known one) and the counters ``counted`` (the
     integer fluents of further criteria, :func:`toolchain.render.cohoma.counters`; none for
@@ -143,8 +144,9 @@ def rendered(
             from toolchain.pipeline.routing import widened
 
             choice = widened(choice)
-        return rendered_route(mission, mission_path, choice, counted=counted)
+        return rendered_route(mission, mission_path, choice, counted=counted, kept=kept)
     from toolchain.cache import cached
+    from toolchain.objective import sorted_jobs
     from toolchain.render import DOMAINS
 
     name = model_name(model)
@@ -154,7 +156,7 @@ def rendered(
         from toolchain.chronicles.check import check
         from toolchain.render.cohoma import render_model
 
-        domain, problem = render_model(mission, name, str(mission_path), counted=counted)
+        domain, problem = render_model(mission, name, str(mission_path), counted=counted, kept=kept)
         parsed = parse_sources(
             [
                 (f"<{model} domain of {mission_path}>", domain),
@@ -168,7 +170,7 @@ def rendered(
 
     return cached(
         "rendered",
-        (repr(mission), str(mission_path), name, ",".join(counted)),
+        (repr(mission), str(mission_path), name, ",".join(counted), repr(sorted_jobs(kept))),
         compute,
         templates=DOMAINS,
         libraries=("jinja2", "lark", "networkx"),
@@ -202,6 +204,7 @@ def plan(
     started: float | None = None,
     optimize: bool = False,
     on_bound: Callable[[Fraction], None] | None = None,
+    previous: Plan | None = None,
 ) -> PlanJob:
     """Render (for a mission), convert, solve with Aries, validate and simplify.
 
@@ -216,6 +219,8 @@ def plan(
     mapped back and validated against the original model.
     The route model plans a mission its own way (:mod:`toolchain.pipeline.routing`);
     ``on_bound`` hears its lower bound.
+    ``previous``: the plan made before for a mission (replanning): the changes from it are
+    minimized right after the makespan (docs/mission.md, "objective").
     """
     import time
 
@@ -233,7 +238,9 @@ def plan(
 
         if optimize:
             raise HanmlError("--optimize rewrites planning files; the route model is not one")
-        return route_job(Path(inputs[0]), mode, timeout, on_plan, on_bound, started, loaded)
+        return route_job(
+            Path(inputs[0]), mode, timeout, on_plan, on_bound, started, loaded, previous
+        )
     # unified_planning and the Aries client only now: the route model may need neither
     from toolchain.simplify import simplify
     from toolchain.solve import DEFAULT_TIMEOUT, EXIT_UNSOLVABLE, solve
@@ -241,6 +248,11 @@ def plan(
     from toolchain.validate.minimal import minimize
 
     checked, title, mission = planning_model(inputs, model)
+    kept: frozenset[Job] = frozenset()
+    if mission is not None and previous is not None:
+        from toolchain.objective import with_changes
+
+        mission, kept = with_changes(mission, previous)
     further = mission.minimize[1:] if mission is not None and mode != "first" else ()
     if mission is not None and max_depth is None and mode != "first":
         from toolchain.render.cohoma import depth_bound
@@ -295,11 +307,11 @@ def plan(
         from toolchain.pipeline.objectives import lexicographic, scope_of
         from toolchain.render.cohoma import counters
 
-        distances = Distances(mission, complete=model != "natural")
+        distances = Distances(mission, complete=model != "natural", kept=kept)
         lex = lexicographic(
             mission,
             plan_,
-            rendered(mission, Path(inputs[0]), model, counted=counters(mission))[2],
+            rendered(mission, Path(inputs[0]), model, counted=counters(mission), kept=kept)[2],
             distances,
             mode=mode,
             deadline=started + timeout,
@@ -332,7 +344,7 @@ def plan(
         from toolchain.pipeline.objectives import criteria_of
 
         assert mission is not None
-        lengths = Distances(mission, complete=model != "natural")
+        lengths = Distances(mission, complete=model != "natural", kept=kept)
         criteria = criteria_of(lengths, plan_, makespan_proven, verdict, solved)
         info["criteria"] = [c.to_json(mission) for c in criteria]
     operator = simplify(plan_, minutes_per_unit=mpu, vehicles=vehicles, info=info)

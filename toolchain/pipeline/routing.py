@@ -19,7 +19,7 @@ from toolchain.mission import Mission
 from toolchain.plan import Plan
 
 if TYPE_CHECKING:
-    from toolchain.objective import CriterionResult
+    from toolchain.objective import CriterionResult, Job
     from toolchain.pipeline.objectives import Lexicographic, Solved
     from toolchain.pipeline.planning import PlanJob
     from toolchain.routes.choose import Choice
@@ -102,6 +102,7 @@ def rendered_route(
     source: str | Path,
     choice: Choice | None = None,
     counted: Sequence[str] = (),
+    kept: frozenset[Job] = frozenset(),
 ) -> tuple[str, str, Model]:
     """The route model for ``choice`` (default: the mission's own) with the counters
     ``counted`` (none for the makespan), rendered, parsed and checked (a problem in it is a
@@ -111,7 +112,7 @@ def rendered_route(
     from toolchain.pipeline.planning import template_bug
     from toolchain.render.route import render_route
 
-    domain, problem = render_route(mission, str(source), choice, counted)
+    domain, problem = render_route(mission, str(source), choice, counted, kept)
     parsed = parse_sources(
         [(f"<route domain of {source}>", domain), (f"<route problem of {source}>", problem)]
     )
@@ -129,6 +130,7 @@ def route_job(
     on_bound: Callable[[Fraction], None] | None,
     started: float | None = None,
     mission: Mission | None = None,
+    previous: Plan | None = None,
 ) -> PlanJob:
     """``hanml plan MISSION --model route``: the plan, simplified, with its verdict
     (``mission``: the one at ``path``, when it was read already)."""
@@ -137,6 +139,11 @@ def route_job(
     from toolchain.simplify import simplify
 
     mission = load_mission(path) if mission is None else mission
+    kept: frozenset[Job] = frozenset()
+    if previous is not None:
+        from toolchain.objective import with_changes
+
+        mission, kept = with_changes(mission, previous)
     further = mission.minimize[1:] if mode != "first" else ()
     if timeout is None and further:  # the default limit is per criterion; a given one is all
         from toolchain.solve import DEFAULT_TIMEOUT
@@ -160,7 +167,7 @@ def route_job(
         from toolchain.validate import check_plan
 
         assert timeout is not None  # set above when there are further criteria
-        lex = route_criteria(mission, path, run, mode, started + timeout)
+        lex = route_criteria(mission, path, run, mode, started + timeout, kept)
         solved = lex.solved
         if lex.model is not None:
             plan, model = lex.plan, lex.model
@@ -188,7 +195,7 @@ def route_job(
         from toolchain.objective import Distances
         from toolchain.pipeline.objectives import criteria_of
 
-        lengths = Distances(mission, complete=True)
+        lengths = Distances(mission, complete=True, kept=kept)
         proven = verdict.kind == "optimal"
         criteria = criteria_of(lengths, plan, proven, verdict.words(mpu), solved)
         info["criteria"] = [c.to_json(mission) for c in criteria]
@@ -231,7 +238,12 @@ def widened(choice: Choice) -> Choice:
 
 
 def route_criteria(
-    mission: Mission, path: Path, run: RouteRun, mode: str, deadline: float
+    mission: Mission,
+    path: Path,
+    run: RouteRun,
+    mode: str,
+    deadline: float,
+    kept: frozenset[Job] = frozenset(),
 ) -> Lexicographic:
     """The mission's further criteria on the route model, the makespan of ``run``'s plan
     held (:func:`toolchain.pipeline.objectives.lexicographic`). The model holds every route
@@ -246,11 +258,13 @@ def route_criteria(
     from toolchain.routes.choose import MODEL_ROUTES
 
     wider = widened(run.choice)
+    if "changes" in mission.minimize:  # renaming identical robots changes their jobs
+        wider = dataclasses.replace(wider, symmetry=False)
     selection = wider.selection
-    kept = selection.groups
-    counted = rendered_route(mission, path, wider, counters(mission))[2]
-    distances = Distances(mission, complete=True)
-    routes = sum(len(c.routes) for c in kept)
+    groups = selection.groups
+    counted = rendered_route(mission, path, wider, counters(mission), kept)[2]
+    distances = Distances(mission, complete=True, kept=kept)
+    routes = sum(len(c.routes) for c in groups)
     words = f"{_routes(routes)} searched"
     if not selection.closed:
         scope = Scope(words, False, f"other routes were not searched ({MODEL_ROUTES} per group)")

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Literal
 
 from toolchain.diagnostics import HanmlError
 from toolchain.mission import Edge, Mission
-from toolchain.objective import Distances
+from toolchain.objective import Distances, Job
 
 ModelName = Literal["natural", "optimized", "route"]
 MODELS: tuple[ModelName, ...] = ("natural", "optimized", "route")
@@ -169,8 +169,30 @@ def objects_by_type(mission: Mission) -> dict[str, list[str]]:
     return objects
 
 
+def change_facts(facts: Sequence[Fact], kept: Collection[Job]) -> list[Fact]:
+    """For the ``changes`` counter: each exploration and securing a problem allows
+    (its ``can_explore_*`` and ``can_secure`` facts) counts 0 when it is a job of the
+    previous plan (``kept``), else 1."""
+    out = []
+    for fact in facts:
+        if fact.name.startswith("can_explore_"):
+            mode = fact.name.removeprefix("can_explore_")
+            r, f, t = fact.args
+            job: Job = (mode, r, frozenset((f, t)))
+            out.append(Fact(f"change_{mode}", fact.args, "0" if job in kept else "1"))
+        elif fact.name == "can_secure":
+            r, o = fact.args
+            job = ("secure", r, frozenset((o,)))
+            out.append(Fact("change_secure", fact.args, "0" if job in kept else "1"))
+    return out
+
+
 def problem_context(
-    mission: Mission, model: ModelName, tight: tuple[str, ...] = (), counted: Sequence[str] = ()
+    mission: Mission,
+    model: ModelName,
+    tight: tuple[str, ...] = (),
+    counted: Sequence[str] = (),
+    kept: Collection[Job] = (),
 ) -> dict[str, Any]:
     for location, names in crowded(mission).items():
         raise HanmlError(
@@ -244,7 +266,7 @@ def problem_context(
         "objects": [{"type": t, "names": names} for t, names in objects.items() if names],
         "path": path,
         "dur": dur,
-        "dist": dist,
+        "dist": dist + (change_facts(explore + obstacles, kept) if "changes" in counted else []),
         "explore": explore,
         "obstacles": obstacles,
         "batteries": batteries,
@@ -310,6 +332,7 @@ def render_model(
     source: str,
     tight: tuple[str, ...] | None = None,
     counted: Sequence[str] = (),
+    kept: Collection[Job] = (),
 ) -> tuple[str, str]:
     """The domain and problem files of ``model`` for ``mission``, headers included.
 
@@ -339,7 +362,9 @@ def render_model(
             f"unknown tightening {', '.join(unknown)} (known: {', '.join(TIGHTENINGS)})"
         )
     domain = render_template(domain_template, domain_context(mission, tight, counted))
-    problem = render_template(problem_template, problem_context(mission, model, tight, counted))
+    problem = render_template(
+        problem_template, problem_context(mission, model, tight, counted, kept)
+    )
     return (
         with_header(domain, source, f"domains/{domain_template}"),
         with_header(problem, source, f"domains/{problem_template}", domain=domain),

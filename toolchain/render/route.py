@@ -4,12 +4,12 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from typing import Any
 
 from toolchain.mission import Mission
-from toolchain.objective import Distances
-from toolchain.render.cohoma import Fact, domain_context, objects_by_type, whole
+from toolchain.objective import Distances, Job
+from toolchain.render.cohoma import Fact, change_facts, domain_context, objects_by_type, whole
 from toolchain.routes.choose import Choice
 from toolchain.routes.problem import Explore, Secure
 from toolchain.routes.selection import Selection, group_label, layout, need_task, park_label
@@ -23,7 +23,10 @@ def route_domain_context(
 
 
 def route_problem_context(
-    selection: Selection, symmetry: bool = True, counted: Sequence[str] = ()
+    selection: Selection,
+    symmetry: bool = True,
+    counted: Sequence[str] = (),
+    kept: Collection[Job] = (),
 ) -> dict[str, Any]:
     """``symmetry``: identical robots restricted to the needs their rank allows
     (:mod:`toolchain.routes.symmetry`; the heuristic's plans are renamed to match).
@@ -129,7 +132,7 @@ def route_problem_context(
         "objects": [{"type": t, "names": names} for t, names in objects.items() if names],
         "path": path,
         "dur": dur,
-        "dist": dist,
+        "dist": dist + (change_facts(explore + obstacles, kept) if "changes" in counted else []),
         "explore": explore,
         "obstacles": obstacles,
         "initial": initial,
@@ -148,6 +151,7 @@ def render_route(
     source: str,
     choice: Choice | None = None,
     counted: Sequence[str] = (),
+    kept: Collection[Job] = (),
 ) -> tuple[str, str]:
     """The route model's domain and problem files for ``mission``, headers included, with the
     routes of ``choice`` (default: :func:`toolchain.routes.choose.choose`) and its symmetry
@@ -162,7 +166,8 @@ def render_route(
         "cohoma/route.anml.j2", route_domain_context(mission, selection, counted)
     )
     problem = render_template(
-        "cohoma/route_problem.anml.j2", route_problem_context(selection, choice.symmetry, counted)
+        "cohoma/route_problem.anml.j2",
+        route_problem_context(selection, choice.symmetry, counted, kept),
     )
     return (
         with_header(domain, source, "domains/cohoma/route.anml.j2"),
