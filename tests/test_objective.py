@@ -222,7 +222,8 @@ def test_reference_steps_on_the_route_model(step: str, makespan: int, tmp_path: 
     span, distance = job.criteria
     assert (span.criterion, span.value, span.proven) == ("makespan", makespan, True)
     assert distance.criterion == "robot_distance" and distance.proven, distance
-    assert "proven minimal, the makespan held at" in distance.optimality
+    assert "proven minimal" in distance.optimality
+    assert f"the makespan held at {makespan}:00" in distance.optimality
     assert job.model is not None and job.validation is not None and job.validation.valid
     assert removable(job.model, job.plan) == []
     alone = pipeline.plan([makespan_only(path, tmp_path)], model="route")
@@ -243,7 +244,8 @@ def test_the_criteria_in_json_text_and_show(tmp_path: Path) -> None:
     job = pipeline.plan([path], model="route")
     text = pipeline.plan_text(job)
     assert "\nmakespan 28:00 (optimal)\n" in text
-    assert "\nrobot distance 1600 m (proven minimal, the makespan held at 28:00)\n" in text
+    shown = "robot distance 1600 m (proven minimal by the route floors, the makespan held at 28:00)"
+    assert f"\n{shown}\n" in text
     data = json.loads(pipeline.plan_text(job, "json"))
     assert [(c["criterion"], c["value"], c["unit"], c["proven"]) for c in data["criteria"]] == [
         ("makespan", 28, "min", True),
@@ -255,7 +257,7 @@ def test_the_criteria_in_json_text_and_show(tmp_path: Path) -> None:
     result = runner.invoke(app, ["show", str(path), str(plan_json), "-o", str(out)])
     assert result.exit_code == 0, result.output
     page = out.read_text(encoding="utf-8")
-    assert "robot distance 1600 m (proven minimal, the makespan held at 28:00)" in page
+    assert shown in page
 
 
 SLOWER_IS_SHORTER = """\
@@ -354,9 +356,9 @@ def test_a_further_solve_that_crashes_leaves_the_plan_in_hand(
         raise HanmlError("Aries crashed: injected", exit_code=solving.EXIT_CRASH)
 
     monkeypatch.setattr(solving, "solve", crash)
-    job = pipeline.plan([STEPS / "step1.toml"], model="route")
+    job = pipeline.plan([STEPS / "step2.toml"], model="route")  # floors do not settle it
     assert len(calls) == objectives.CRASH_TRIES
-    assert job.operator.makespan == 28 and job.validation is not None and job.validation.valid
+    assert job.operator.makespan == 37 and job.validation is not None and job.validation.valid
     _, distance = job.criteria
     assert not distance.proven
     assert distance.optimality == "not improved: Aries crashed: injected; optimality not proven"
@@ -436,3 +438,40 @@ def test_changes_come_from_a_previous_plan_not_the_mission(tmp_path: Path) -> No
     (error,) = errors(tmp_path, text)
     assert error.message.startswith("'changes' counts the changes from a previous plan")
     assert (error.line, error.column) == position(text, '"changes"')
+
+
+@pytest.mark.parametrize(
+    ("step", "least", "settled"),
+    [("step1", 1600, True), ("step2", 2800, False), ("step3", 1400, True)],
+)
+def test_route_floors_against_aries(step: str, least: int, settled: bool) -> None:
+    """The route floors never exceed the least robot distance Aries proves on the widened
+    route model (1600 / 2800 / 1400 m, its proofs on the reference steps); where the
+    makespan's plan meets them (steps 1 and 3), the distance is proven with no solve."""
+    from toolchain.pipeline.routing import plan_route, settled_by_floors, widened
+    from toolchain.routes.floors import floors
+
+    mission = load_mission(STEPS / f"{step}.toml")
+    run = plan_route(mission, step, mode="first")
+    selection = widened(run.choice).selection
+    least_of = floors(selection)
+    assert least_of is not None and selection.closed
+    assert least_of["robot_distance"] * mission.units.length <= least
+    solved = settled_by_floors(mission, run.plan, selection)
+    assert (solved is not None) == settled
+    if solved is not None:
+        (distance,) = solved
+        assert distance.proven and distance.first * mission.units.length == least
+
+
+def test_no_floor_for_an_open_route_set() -> None:
+    """A route set left open (routes not searched may keep the makespan) gives no floor."""
+    import dataclasses
+
+    from toolchain.pipeline.routing import plan_route, widened
+    from toolchain.routes.floors import floors
+
+    mission = load_mission(STEPS / "step1.toml")
+    selection = widened(plan_route(mission, "step1", mode="first").choice).selection
+    opened = tuple(dataclasses.replace(c, closed=False) for c in selection.groups)
+    assert floors(dataclasses.replace(selection, groups=opened)) is None

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from toolchain.pipeline.objectives import Lexicographic, Solved
     from toolchain.pipeline.planning import PlanJob
     from toolchain.routes.choose import Choice
+    from toolchain.routes.selection import Selection
     from toolchain.solve import SolveResult
     from toolchain.validate import Report
     from toolchain.validate.minimal import Removal
@@ -253,7 +254,7 @@ def route_criteria(
     moves, and each move of the complete graph is also a shortest way (docs/mission.md,
     "Objective"); else the value is the least of the model's plans, and not called proven."""
     from toolchain.objective import Distances
-    from toolchain.pipeline.objectives import Scope, lexicographic
+    from toolchain.pipeline.objectives import Lexicographic, Scope, lexicographic
     from toolchain.render.cohoma import counters
     from toolchain.routes.choose import MODEL_ROUTES
 
@@ -261,6 +262,10 @@ def route_criteria(
     if "changes" in mission.minimize:  # renaming identical robots changes their jobs
         wider = dataclasses.replace(wider, symmetry=False)
     selection = wider.selection
+    if not kept:  # the plan in hand meets every floor: nothing to solve
+        settled = settled_by_floors(mission, run.plan, selection)
+        if settled is not None:
+            return Lexicographic(run.plan, None, None, settled)
     groups = selection.groups
     counted = rendered_route(mission, path, wider, counters(mission), kept)[2]
     distances = Distances(mission, complete=True, kept=kept)
@@ -282,6 +287,34 @@ def route_criteria(
     return lexicographic(
         mission, run.plan, counted, distances, mode="optimal", deadline=deadline, scope=scope
     )
+
+
+def settled_by_floors(
+    mission: Mission, plan: Plan, selection: Selection
+) -> tuple[Solved, ...] | None:
+    """Each further criterion of ``mission`` proven minimal for ``plan`` by the floors of
+    the route set (:func:`toolchain.routes.floors.floors`), in the mission's order, when the
+    plan meets every one of them; else None (a solve decides). Sound in lexicographic order:
+    a floor over every plan that keeps the makespan is also one over those that keep the
+    earlier criteria too."""
+    from toolchain.objective import Distances
+    from toolchain.pipeline.objectives import Solved, held_makespan
+    from toolchain.present import clock
+    from toolchain.routes.floors import floors
+
+    now = time.monotonic()
+    least = floors(selection)
+    if least is None:
+        return None
+    distances = Distances(mission, complete=True)
+    further = mission.minimize[1:]
+    values = {c: distances.value(c, plan) for c in further}
+    if any(c not in least or values[c] > least[c] for c in further):
+        return None
+    held = clock(held_makespan(plan) * mission.units.time)
+    words = f"proven minimal by the route floors, the makespan held at {held}"
+    seconds = time.monotonic() - now
+    return tuple(Solved(c, True, words, values[c], seconds) for c in further)
 
 
 def plan_route(
