@@ -194,6 +194,25 @@ def test_no_plan_exists_when_no_robot_can_explore_by_ground() -> None:
     assert "no plan exists" in str(caught.value) and "explore A–B (ground)" in str(caught.value)
 
 
+def test_routes_not_found_within_the_limits_are_no_proof(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A search that stopped at its limits with no route (fault injected: an empty, open
+    candidate list) says so with exit 5, never "no plan exists" (exit 4)."""
+    import toolchain.routes.choose as choosing
+    from toolchain.routes.candidates import Candidates
+
+    edge = '{ between = ["A", "B"], length = 2 }'
+    mission = tiny(edge, BOTH_AT.format("A", "A"), 'H = "B"')
+
+    def nothing(bounds: Bounds, group: object, *args: object, **kwargs: object) -> Candidates:
+        return Candidates(group, (), False, None)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(choosing, "candidates", nothing)
+    with pytest.raises(HanmlError) as caught:
+        choose(mission)
+    assert caught.value.exit_code == 5
+    assert "no proof" in str(caught.value) and "no plan exists" not in str(caught.value)
+
+
 # bench/scatter.py's arenas (random points, Gabriel edges, robots as slow as the humans or
 # slower), small enough for the brute force; the bounds fall short of the optimum on some
 SCATTER_TINY = [(5, s) for s in (1, 2, 3, 4, 6, 8, 9, 10, 11)] + [(6, s) for s in (0, 1, 2, 10)]

@@ -30,8 +30,8 @@ EXIT_CODES = (
     "Exit codes: 0 done; 1 bad input (a positioned error), or an invalid plan (validate); "
     "2 a usage error (an unknown option); 3 an internal error (a bug in hanml: the message "
     "names a log); 4 no plan exists (within the depth bound; for FAPE files: in hanml's "
-    "encoding); 5 no plan found within the "
-    "time limit; 6 Aries crashed; 7 Aries refused the problem; 8 the planner's plan failed "
+    "encoding); 5 no plan found within the time limit (or the route model's search limits); "
+    "6 Aries crashed; 7 Aries refused the problem; 8 the planner's plan failed "
     "the independent validator; 130 interrupted (Ctrl-C); 129, 143 ended by SIGHUP, SIGTERM "
     "(Aries ends with hanml)."
 )

@@ -34,6 +34,9 @@ IMPROVED = 3
 
 EXIT_NO_PLAN = 4
 """The exit code of "no plan exists" (``toolchain.solve.EXIT_UNSOLVABLE``)."""
+EXIT_NOT_FOUND = 5
+"""The exit code of "no plan found" within the limits (``toolchain.solve.EXIT_TIMEOUT``):
+no proof that none exists."""
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,8 @@ def _no_route(problem: RouteProblem, bounds: Bounds, group: Group, closed: bool)
     if not closed:
         return HanmlError(
             f"no route for {group.name} found within the search limits (the route model looks "
-            "at the best routes first)",
-            exit_code=EXIT_NO_PLAN,
+            "at the best routes first); that is no proof that there is none",
+            exit_code=EXIT_NOT_FOUND,
         )
     import networkx as nx
 
