@@ -244,6 +244,46 @@ def test_the_battery_mission_plans_with_a_recharge_and_validates(solved: Any) ->
     assert "uav1 recharges at L4" in steps
 
 
+LEAST_ENERGY = 120
+"""The least battery use of a 32:00 plan, by hand: the UAV explores L1–L2 and L2–L3 by air,
+4 min each at 12 Wh a minute (96 Wh); that is more than its 80 Wh above the reserve, so it
+recharges once, and the charger L4 is a minute's flight off L2, the route's only place
+near it: out and back, 24 Wh. The UGV has no battery. 96 + 24 = 120 Wh."""
+
+
+@pytest.mark.aries
+def test_the_energy_criterion_minimizes_the_total_battery_use(tmp_path: Path) -> None:
+    text = MISSION.read_text(encoding="utf-8")
+    assert text.count('[objective]\nH = "L3"') == 1
+    path = tmp_path / "energy.toml"
+    path.write_text(
+        text.replace(
+            '[objective]\nH = "L3"', '[objective]\nH = "L3"\nminimize = ["makespan", "energy"]'
+        )
+    )
+    job = pipeline.plan([path], mode="optimal", timeout=120)
+    assert abs(job.operator.makespan - WITH_BATTERIES) <= 1
+    assert job.validation is not None and job.validation.valid
+    _, energy = job.criteria
+    assert energy.criterion == "energy" and energy.value == LEAST_ENERGY, energy
+    assert energy.proven
+    assert "at most one recharge between two steps of a robot" in energy.optimality
+    assert f"\nenergy {LEAST_ENERGY} Wh (proven minimal" in plan_text(job)
+    data = json.loads(plan_text(job, "json"))
+    assert data["criteria"][1]["unit"] == "Wh" and data["criteria"][1]["value"] == LEAST_ENERGY
+
+
+def test_energy_needs_batteries() -> None:
+    text = (ROOT / "problems" / "cohoma" / "step1.toml").read_text(encoding="utf-8")
+    bad = text.replace(
+        'minimize = ["makespan", "robot_distance"]', 'minimize = ["makespan", "energy"]'
+    )
+    assert bad != text
+    with pytest.raises(MissionError) as caught:
+        parse_mission(bad, "step1.toml")
+    assert "no [batteries] section" in str(caught.value)
+
+
 @pytest.mark.aries
 def test_without_batteries_the_same_mission_takes_28(tmp_path: Path) -> None:
     mission = replace(load_mission(MISSION), batteries=None)

@@ -84,8 +84,8 @@ def test_the_makespan_alone_by_default(tmp_path: Path) -> None:
         (
             '["makespan", "energy"]',
             '"energy"',
-            "the energy criterion is not available yet (batteries are modelled, "
-            "their total use is not a criterion)",
+            "'energy' is the robots' total battery use: the mission has no [batteries] "
+            'section (docs/mission.md, "Batteries")',
         ),
         ("[]", "[]", "expected a non-empty array of criteria, got an array"),
         (

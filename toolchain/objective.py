@@ -34,6 +34,7 @@ COUNTERS: dict[str, str] = {
     "robot_distance": "robot_distance",
     "human_distance": "human_distance",
     "changes": "changes",
+    "energy": "energy",
 }
 """The criteria the models count in an integer fluent (of this name), by criterion."""
 
@@ -67,6 +68,8 @@ class CriterionResult:
             return clock(amount * mission.units.time)
         if self.criterion in DISTANCES:
             return f"{_number(amount * mission.units.length)} m"
+        if self.criterion == "energy" and mission.batteries is not None:
+            return f"{_number(amount)} {mission.batteries.unit}"
         return _number(amount)
 
     def line(self, mission: Mission) -> str:
@@ -79,6 +82,8 @@ class CriterionResult:
     def to_json(self, mission: Mission) -> dict[str, object]:
         """The document's ``criteria[]`` entry (docs/plan.md)."""
         unit = "min" if self.criterion == "makespan" else "m" if self.criterion in DISTANCES else ""
+        if self.criterion == "energy" and mission.batteries is not None:
+            unit = mission.batteries.unit
         scale = (
             mission.units.time
             if self.criterion == "makespan"
@@ -127,8 +132,8 @@ def criteria_error(names: Sequence[str], batteries: bool = False) -> tuple[int |
         if name == "energy" and not batteries:
             return (
                 index,
-                "the energy criterion is not available yet (batteries are modelled, "
-                "their total use is not a criterion)",
+                "'energy' is the robots' total battery use: the mission has no [batteries] "
+                'section (docs/mission.md, "Batteries")',
             )
         seen.add(name)
     if names[0] != "makespan":
@@ -214,6 +219,23 @@ class Distances:
             return self._tables[kind.name][(f, t)]
         return Fraction(self.mission.edge((f, t)).length)
 
+    def use(self, action: TimedAction) -> int:
+        """The battery ``action`` uses, as the models count it (whole units; a robot without
+        a battery, or an action that is not a robot's move, exploration or securing: 0)."""
+        role = role_of(action)
+        if role is None or role.kind not in ("move", "explore", "secure"):
+            return 0
+        who = action.arguments[0]
+        if not self.mission.kind_of(who).robot:
+            return 0
+        if role.kind == "secure":
+            obstacle = next(o for o in self.mission.obstacles if o.name == action.arguments[1])
+            return self.mission.secure_use(who, obstacle.type)
+        f, t = action.arguments[1:]
+        if role.kind == "explore":
+            return self.mission.explore_use(who, (f, t))
+        return self.mission.move_use(who, self.move(who, f, t), int(action.duration))
+
     def exact(self) -> bool:
         """Whether a robot's one move travels no further than any way between its ends (so
         minimizing over the model's moves loses no shorter plan)."""
@@ -223,7 +245,7 @@ class Distances:
 
     def value(self, criterion: str, plan: Plan) -> Fraction:
         """The criterion's value for ``plan``: the makespan in time units, distances in
-        length units, actions counted."""
+        length units, actions counted, energy in battery units."""
         if criterion == "makespan":
             return plan.makespan
         if criterion == "actions":
@@ -232,6 +254,8 @@ class Distances:
             kept = self.kept or frozenset()
             jobs = [job_of(a) for a in plan.actions]
             return Fraction(sum(1 for j in jobs if j is not None and j not in kept))
+        if criterion == "energy":
+            return Fraction(sum(self.use(action) for action in plan.actions))
         if criterion in ("robot_distance", "human_distance"):
             humans = criterion == "human_distance"
             total = Fraction(0)

@@ -616,7 +616,7 @@ class _Reader(_Tables):
         if not (isinstance(value, list) and value and all(isinstance(c, str) for c in value)):
             self.error(path, f"expected a non-empty array of criteria, got {_describe(value)}")
             return ("makespan",)
-        problem = criteria_error(tuple(value), self.batteries)
+        problem = criteria_error(tuple(value), isinstance(data.get("batteries"), dict))
         if problem is not None:
             index, message = problem
             self.error((*path, index) if index is not None else path, message)
@@ -632,8 +632,6 @@ class _Reader(_Tables):
                     )
                     return ("makespan",)
         return tuple(value)
-
-    batteries = False  # energy (total battery use) is not a criterion yet: refused
 
     def objective(self, data: Table) -> list[Goal]:
         t = self.table(data.get("objective", {}), ("objective",), None)

@@ -59,17 +59,21 @@ class Scope:
     exact: bool = True
     why: str = ""
     """Why not exact (said with the value)."""
+    relative: str = ""
+    """What even an exact proof is relative to (said with it), e.g. the optimized model's
+    plans with at most one recharge between two steps of a robot."""
 
 
-def scope_of(distances: Distances, words: str = "") -> Scope:
+def scope_of(distances: Distances, words: str = "", relative: str = "") -> Scope:
     """The scope of a proof on a model whose robots move as ``distances`` says."""
     if distances.exact():
-        return Scope(words)
+        return Scope(words, relative=relative)
     return Scope(
         words,
         exact=False,
         why="the model moves robots the fastest way between two places, and a slower way "
         "is shorter here",
+        relative=relative,
     )
 
 
@@ -199,7 +203,8 @@ def _verdict(
     if taken and _proof(outcome):
         within = f" within depth {outcome.depth}" if outcome.depth is not None else ""
         if scope.exact:
-            return f"proven minimal{within}, {held}"
+            relative = f", {scope.relative}" if scope.relative else ""
+            return f"proven minimal{within}{relative}, {held}"
         words = f", {scope.words}" if scope.words else ""
         return f"least of the model's plans{within}, {held}{words}; not proven: {scope.why}"
     if not taken and outcome.plan is not None:

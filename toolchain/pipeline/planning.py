@@ -316,7 +316,7 @@ def plan(
             mode=mode,
             deadline=started + timeout,
             max_depth=max_depth,
-            scope=scope_of(distances),
+            scope=scope_of(distances, relative=battery_limit(mission, model) or ""),
         )
         solved = lex.solved
         if lex.model is not None:
