@@ -6,6 +6,7 @@ routes`` when routes were left out; ``best found, lower bound L`` when no proof 
 from __future__ import annotations
 
 import json
+import os
 import stat
 from fractions import Fraction
 from pathlib import Path
@@ -256,3 +257,42 @@ def test_scatter_verdicts_are_true(places: int, seed: int) -> None:
     if run.verdict.kind != "best found":  # a proof must be right
         assert run.plan.makespan == best, run.verdict
     assert run.verdict.kind == "optimal", run.verdict  # measured: Aries proves each
+
+
+@pytest.mark.aries
+@pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs a pseudo-terminal")
+def test_the_progress_line_on_a_terminal_shows_the_best_makespan_and_the_lower_bound(
+    tmp_path: Path,
+) -> None:
+    """``hanml plan`` on a pseudo-terminal: the live line (stderr) names the first plan's
+    makespan and the bound while Aries searches ("middle": the bound is below the plan)."""
+    import subprocess
+    import sys
+
+    from toolchain.mission import to_toml
+
+    mission = tmp_path / "middle.toml"
+    mission.write_text(to_toml(MISSIONS["middle"]))
+    leader, follower = os.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "toolchain.cli", "plan", str(mission), "-m", "route"],
+        stdin=follower,
+        stdout=subprocess.DEVNULL,
+        stderr=follower,
+        cwd=ROOT,
+        env={**os.environ, "COLUMNS": "200", "TERM": "xterm"},
+    )
+    os.close(follower)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the terminal closed: the process ended
+            break
+        if not chunk:
+            break
+        seen += chunk
+    os.close(leader)
+    assert process.wait(timeout=120) == 0
+    text = seen.decode(errors="replace")
+    assert "best makespan 8.3, lower bound 6.2" in text, text[-2000:]

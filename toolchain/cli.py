@@ -286,7 +286,8 @@ def _progress(enabled: bool) -> Iterator[_Live | None]:
         transient=True,
     ) as progress:
         task = progress.add_task("solving with Aries, no plan yet", total=None)
-        yield _Live(lambda text: progress.update(task, description=text))
+        # refreshed at each news, not only by the 10 Hz timer: a short search shows it too
+        yield _Live(lambda text: progress.update(task, description=text, refresh=True))
 
 
 def _refuse(option: str, value: object, rule: str) -> None:
