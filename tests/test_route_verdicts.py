@@ -243,7 +243,7 @@ def test_symmetry_breaking_keeps_the_optimum() -> None:
 
 
 # bench/scatter.py's small arenas whose bounds fall short of the brute force's optimum
-SCATTER_GAPS = [(5, 1), (5, 3), (6, 0), (6, 1), (6, 2), (6, 10)]
+SCATTER_GAPS = [(5, 1), (5, 11), (6, 0), (6, 2), (6, 10)]
 
 
 @pytest.mark.aries
@@ -251,6 +251,7 @@ SCATTER_GAPS = [(5, 1), (5, 3), (6, 0), (6, 1), (6, 2), (6, 10)]
 def test_scatter_verdicts_are_true(places: int, seed: int) -> None:
     mission = tiny_scatter(places, seed)
     best = optimum(mission)
+    assert choose(mission).lower_bound < best  # Aries has to search
     run = plan_route(mission, "scatter", mode="optimal", timeout=60)
     assert run.validation.valid
     assert run.verdict.lower_bound <= best <= run.plan.makespan

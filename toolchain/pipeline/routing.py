@@ -342,19 +342,23 @@ def plan_route(
     started = time.monotonic() if started is None else started
     mpu = mission.units.time
     choice = choose(mission, cap, symmetry)
-    model = rendered_route(mission, source, choice)[2]
-    first = plan_of(choice.selection, choice.schedule)
-    report = check_plan(model, first, minutes_per_unit=mpu)
-    if not report.valid:  # the heuristic built a plan its own model rejects: our bug
-        problems = "; ".join(v.message for v in report.violations[:3])
-        raise RuntimeError(f"the route heuristic's plan is invalid: {problems}")
+    # the first plan, validated on the route model of its own routes (small: quick to render,
+    # parse and check), is shown at once; then the whole model, on which it is validated again
+    own = own_routes(choice)
+    first = plan_of(own.selection, own.schedule)
+    report = check_plan(rendered_route(mission, source, own)[2], first, minutes_per_unit=mpu)
+    _require_valid(report)
     first_seconds = time.monotonic() - started
     lower = choice.lower_bound
-    best, best_report = first, report
     if on_bound is not None:
         on_bound(lower)
     if on_plan is not None:
         on_plan(first.makespan, first_seconds)
+    model = rendered_route(mission, source, choice)[2]
+    first = plan_of(choice.selection, choice.schedule)
+    report = check_plan(model, first, minutes_per_unit=mpu)
+    _require_valid(report)
+    best, best_report = first, report
     result: SolveResult | None = None
     if mode != "first" and lower < first.makespan:
         result = _search(model, choice, first.makespan, timeout, started, on_plan, first_seconds)
@@ -365,6 +369,27 @@ def plan_route(
             best_report = check_plan(model, best, minutes_per_unit=mpu)
     verdict = decide(choice, best.makespan, result, ran=mode != "first" and lower < first.makespan)
     return RouteRun(choice, model, best, best_report, verdict, result, first_seconds)
+
+
+def own_routes(choice: Choice) -> Choice:
+    """``choice`` with each group's model holding only the route of the first schedule, and
+    no symmetry breaking (every able robot may meet every need): a route model whose plans
+    are plans of the whole one, up to the routes' method names."""
+    from toolchain.routes.candidates import Candidates
+    from toolchain.routes.selection import Selection
+
+    groups = tuple(
+        Candidates(c.group, (route,), True, c.limit)
+        for c, route in zip(choice.selection.groups, choice.schedule.routes, strict=True)
+    )
+    selection = Selection(choice.problem, groups)
+    return dataclasses.replace(choice, selection=selection, symmetry=False)
+
+
+def _require_valid(report: Report) -> None:
+    if not report.valid:  # the heuristic built a plan its own model rejects: our bug
+        problems = "; ".join(v.message for v in report.violations[:3])
+        raise RuntimeError(f"the route heuristic's plan is invalid: {problems}")
 
 
 def _search(

@@ -6,6 +6,11 @@
   needs are ready (robots may be everywhere at once): cheap, for searching routes.
 * ``tight(hops)``: also, before each walk every need of the hops so far has been met by
   robots that do one thing at a time (:func:`toolchain.routes.fit.earliest`).
+* ``strict(hops)``: for a whole route of a mission with one group, ``tight`` where a robot
+  also needs to travel between two of its jobs: at least from the nearest place where
+  another need of the route it could meet ends (every robot action of a plan on the route
+  meets one of its needs, docs/model.md), each edge at the faster of moving and exploring
+  it, and one tick more when it has to travel.
 
 Each is at most the makespan of any plan in which the group walks those hops."""
 
@@ -50,7 +55,7 @@ class Bounds:
                     continue
                 if isinstance(need, Explore):
                     starts = [self.arrival(robot, end) for end in need.edge.ends]
-                    minutes = problem.mission.explore_duration(problem.kind(robot), need.edge)
+                    minutes = problem.explore_minutes(problem.kind(robot), need.edge)
                 else:
                     starts = [self.arrival(robot, need.obstacle.at)]
                     minutes = problem.secure_minutes(need.obstacle)
@@ -112,3 +117,58 @@ class Bounds:
         arrived = min(NEVER, start + TICKS * hop.walk)
         self._prefix[hops] = (arrived, busy)
         return arrived
+
+    def strict(self, hops: tuple[Hop, ...]) -> int:
+        """``tight`` raised by the robots' travel between their jobs, for a whole route
+        (module docstring). With several groups, a robot may travel from another group's
+        need, anywhere: ``tight`` alone."""
+        base = self.tight(hops)
+        problem = self.problem
+        if len(problem.groups) != 1 or base >= NEVER:
+            return base
+        needs = [n for hop in hops for n in hop.needs if problem.occupies(n)]
+        if len(needs) < 2:
+            return base
+        work = {n: self._with_setups(n, needs) for n in needs}
+        arrived, busy = 0, []
+        for i, hop in enumerate(hops):
+            start = max(arrived if i == 0 else arrived + 1, self.hop_ready(hop))
+            added = [n for n in hop.needs if problem.occupies(n)]
+            if added:
+                busy += added
+                done = earliest([work[n] for n in busy], problem.classes, start - 1)
+                start = NEVER if done is None else max(start, done + 1)
+            arrived = min(NEVER, start + TICKS * hop.walk)
+        return max(base, arrived)
+
+    def _with_setups(self, need: Need, needs: list[Need]) -> tuple[Option, ...]:
+        """``work(need)``, each option with its setup: the least travel (ticks, one more
+        when there is a way to go) from the end of another of ``needs`` the robot can meet
+        to a start of ``need``; NEVER when it can meet no other."""
+        problem = self.problem
+        out = []
+        for option in self.work(need):
+            robot = problem.robots[option.worker]
+            setup = NEVER
+            for other in needs:
+                if other == need or robot not in problem.able(other):
+                    continue
+                for end in _places(other):
+                    for begin in _places(need):
+                        if end == begin:
+                            setup = 0
+                            break
+                        minutes = problem.fastest(robot, end, begin)
+                        if minutes is not None:
+                            setup = min(setup, TICKS * minutes + 1)
+                    if setup == 0:
+                        break
+                if setup == 0:
+                    break
+            out.append(Option(option.worker, option.begin, option.length, setup))
+        return tuple(out)
+
+
+def _places(need: Need) -> tuple[str, ...]:
+    """Where meeting ``need`` may start or end (either end of an edge; the obstacle)."""
+    return need.edge.ends if isinstance(need, Explore) else (need.obstacle.at,)

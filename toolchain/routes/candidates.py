@@ -79,7 +79,7 @@ def candidates(
     expansions: int = EXPANSION_CAP,
 ) -> Candidates:
     """The group's simple routes with a bound below ``below`` (all, when None), best first,
-    at most ``cap`` of them; bounds are ``Bounds.tight`` (``tight``) or ``Bounds.bound``.
+    at most ``cap`` of them; bounds are ``Bounds.strict`` (``tight``) or ``Bounds.bound``.
 
     Best-first search over partial routes: a partial route's key (its cheap bound plus
     ``remaining``) never exceeds the bound of a route extending it, so once the smallest key
@@ -105,6 +105,8 @@ def candidates(
         heapq.heappop(heap)
         if path[-1] == group.goal:
             value = bounds.tight(hops) if tight else arrived
+            if tight and value < limit:
+                value = bounds.strict(hops)
             if value < limit:
                 if len(found) >= cap:  # one route too many: the set is not closed
                     closed = False

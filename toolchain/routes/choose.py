@@ -91,7 +91,7 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
         below = candidates(bounds, c.group, upper, cap)
         mine = next((r for r in below.routes if r.hops == route.hops), None)
         if mine is None:  # its bound is the makespan: nothing on it can do better
-            mine = Route(route.group, route.hops, Fraction(bounds.tight(route.hops), TICKS))
+            mine = Route(route.group, route.hops, Fraction(bounds.strict(route.hops), TICKS))
             below = Candidates(c.group, (*below.routes, mine), below.closed, below.limit)
         kept.append(below)
         used.append(mine)

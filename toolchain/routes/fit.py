@@ -1,8 +1,11 @@
 """When can some jobs be done by some workers, at the earliest? A relaxation for lower
 bounds: each job goes to one worker who could start it at ``begin`` and needs ``length``;
 a worker does its jobs one after the other (one tick between two), from the earliest
-``begin`` of its jobs on. Travel between jobs and the jobs' order are left out, so the
-answer is never later than the truth. Times are integer ticks."""
+``begin`` of its jobs on. A job may say how long the worker needs at least to get to it
+from any job it could do before (``setup``); the worker's first job needs none (its
+``begin`` counts the way from the start), so a worker pays the sum of its jobs' setups but
+the largest. The jobs' order is left out, so the answer is never later than the truth.
+Times are integer ticks."""
 
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ class Option:
     worker: int
     begin: int
     length: int
+    setup: int = 0
 
 
 def earliest(jobs: Sequence[Sequence[Option]], classes: Sequence[int], at_least: int) -> int | None:
@@ -74,6 +78,8 @@ def _assign(jobs: list[list[Option]], classes: Sequence[int], deadline: int) -> 
     order = sorted(range(len(jobs)), key=lambda j: (len(jobs[j]), -max(o.length for o in jobs[j])))
     load = [0] * len(classes)  # ticks of work, one between two jobs included
     start = [deadline + 1] * len(classes)  # earliest begin of its jobs
+    setups = [0] * len(classes)  # the sum of its jobs' setups ...
+    largest = [0] * len(classes)  # ... and the largest, which its first job does not pay
     budget = [SEARCH_BUDGET]
 
     def place(k: int) -> bool:
@@ -82,22 +88,23 @@ def _assign(jobs: list[list[Option]], classes: Sequence[int], deadline: int) -> 
         budget[0] -= 1
         if budget[0] < 0:
             return True  # out of budget: say it fits, the bound stays valid
-        tried: set[tuple[int, int, int]] = set()
+        tried: set[tuple[int, int, int, int, int]] = set()
         for o in sorted(jobs[order[k]], key=lambda o: load[o.worker]):
             w = o.worker
-            state = (classes[w], load[w], start[w])
+            state = (classes[w], load[w], start[w], setups[w], largest[w])
             if state in tried:
                 continue
             tried.add(state)
             new_start = min(start[w], o.begin)
             new_load = load[w] + o.length + (1 if load[w] else 0)
-            if new_start + new_load > deadline:
+            new_setups, new_largest = setups[w] + o.setup, max(largest[w], o.setup)
+            if new_start + new_load + new_setups - new_largest > deadline:
                 continue
-            saved = load[w], start[w]
-            load[w], start[w] = new_load, new_start
+            saved = load[w], start[w], setups[w], largest[w]
+            load[w], start[w], setups[w], largest[w] = new_load, new_start, new_setups, new_largest
             if place(k + 1):
                 return True
-            load[w], start[w] = saved
+            load[w], start[w], setups[w], largest[w] = saved
         return False
 
     return place(0)

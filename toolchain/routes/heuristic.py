@@ -49,7 +49,7 @@ class _Fleet:
         for r in robots:
             kind = problem.kind(r)
             minutes = (
-                problem.mission.explore_duration(kind, need.edge)
+                problem.explore_minutes(kind, need.edge)
                 if isinstance(need, Explore)
                 else problem.secure_minutes(need.obstacle)
             )

@@ -102,22 +102,24 @@ class _Search:
     def score(self, sequences: list[list[_Task]], ends: list[list[int]]) -> tuple[int, int]:
         """(makespan, sum of the walks' ends), in ticks; one unit of the budget."""
         self.budget -= 1
-        done = list(self.fixed)
-        for sequence, times in zip(sequences, ends, strict=True):
-            for task, end in zip(sequence, times, strict=True):
+        done = self.fixed[:]
+        for sequence, times in zip(sequences, ends):  # noqa: B905 (as long: made together)
+            for task, end in zip(sequence, times):  # noqa: B905
                 done[task.key] = end
-        makespan = max(done, default=0)
+        makespan = max(done) if done else 0
         total = 0
         for hops in self.walks:
             arrived = -1  # the first walk may start at 0
             for walk, needs in hops:
                 start = arrived + 1
                 for key in needs:
-                    if done[key] >= start:
-                        start = done[key] + 1
+                    end = done[key]
+                    if end >= start:
+                        start = end + 1
                 arrived = start + walk
                 total += arrived
-            makespan = max(makespan, arrived)
+            if arrived > makespan:
+                makespan = arrived
         return makespan, total
 
     # ------------------------------------------------------------------ moves
@@ -131,7 +133,7 @@ class _Search:
             if r in self.problem.able(need):
                 kind = self.problem.kind(r)
                 if isinstance(need, Explore):
-                    length = TICKS * self.problem.mission.explore_duration(kind, need.edge)
+                    length = TICKS * self.problem.explore_minutes(kind, need.edge)
                     a, b = need.edge.ends
                     out = [_Task(task.key, need, a, b, length), _Task(task.key, need, b, a, length)]
                 else:

@@ -92,11 +92,24 @@ class RouteProblem:
         self._journeys: dict[str, dict[str, int]] = {}
         self._hops: dict[tuple[str, str, str, bool], Hop] = {}
         self._able: dict[Need, tuple[Vehicle, ...]] = {}
+        self._kinds: dict[str, Kind] = {}
+        self._fastest: dict[tuple[str, str], dict[str, int]] = {}
+        self._fast_graphs: dict[str, nx.Graph] = {}
+        self._explore: dict[tuple[str, str, str], int] = {}
 
     # ------------------------------------------------------------------ robots
 
     def kind(self, robot: Vehicle) -> Kind:
-        return self.mission.kind_of(robot)
+        if robot.name not in self._kinds:
+            self._kinds[robot.name] = self.mission.kind_of(robot)
+        return self._kinds[robot.name]
+
+    def explore_minutes(self, kind: Kind, edge: Edge) -> int:
+        """``Mission.explore_duration``, remembered (the heuristic asks it often)."""
+        key = (kind.name, edge.a, edge.b)
+        if key not in self._explore:
+            self._explore[key] = self.mission.explore_duration(kind, edge)
+        return self._explore[key]
 
     @cached_property
     def moves_only(self) -> bool:
@@ -139,6 +152,33 @@ class RouteProblem:
             )
         found = self._journeys[robot.name].get(to)
         return None if found is None else int(found)
+
+    def fastest(self, robot: Vehicle, a: str, b: str) -> int | None:
+        """A lower bound on the minutes ``robot`` needs from ``a`` to ``b`` by any actions
+        (each edge at the faster of moving and exploring it; None: never)."""
+        if a == b:
+            return 0
+        kind = self.kind(robot)
+        key = (kind.name, a)
+        if key not in self._fastest:
+            self._fastest[key] = (
+                nx.single_source_dijkstra_path_length(self._fast_graph(kind), a)
+                if a in self._fast_graph(kind)
+                else {a: 0}
+            )
+        found = self._fastest[key].get(b)
+        return None if found is None else int(found)
+
+    def _fast_graph(self, kind: Kind) -> nx.Graph:
+        if kind.name not in self._fast_graphs:
+            graph = nx.Graph()
+            for e in self.mission.edges_for(kind):
+                minutes = self.mission.duration(kind, e)
+                if kind.explores:
+                    minutes = min(minutes, self.mission.explore_duration(kind, e))
+                graph.add_edge(e.a, e.b, weight=minutes)
+            self._fast_graphs[kind.name] = graph
+        return self._fast_graphs[kind.name]
 
     def explorers(self, need: Explore) -> tuple[Vehicle, ...]:
         """The robots able to meet an exploration need."""
