@@ -11,7 +11,7 @@ and the scale table of `make bench`.
   angles unlike a grid's; each edge as long as its ends are apart (one decimal, rounded up).
   Some edges are for UAVs only, and a few are closed to UGVs (and known explored by ground);
   the humans' start and goal stay joined.
-* **Fleet**: per seed, the robots move at 1/3 to 1/5 unit per minute (the humans walk at
+* **Fleet**: per seed, the robots move at 1/3 to 1/6 unit per minute (the humans walk at
   1/3) and explore at that speed or up to twice slower; each robot starts at a random place
   (some with the humans); some edges are known explored already.
 * **Humans**: one group, or two (per seed), from near one side of the square to near the
