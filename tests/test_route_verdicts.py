@@ -257,6 +257,9 @@ def test_scatter_verdicts_are_true(places: int, seed: int) -> None:
     assert run.verdict.lower_bound <= best <= run.plan.makespan
     if run.verdict.kind != "best found":  # a proof must be right
         assert run.plan.makespan == best, run.verdict
+    if run.result is not None and run.result.final_crash:  # Aries 0.5 crashed, retries spent
+        assert run.verdict.kind == "best found", run.verdict  # so nothing is called proven
+        return
     assert run.verdict.kind == "optimal", run.verdict  # measured: Aries proves each
 
 
