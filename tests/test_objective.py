@@ -12,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.conftest import ROOT
+from tests.test_minimal import STEP1_LINES
 from tests.test_mission import MINI, errors, position
 from tests.test_plan import makespan_only
 from toolchain import pipeline
@@ -27,16 +28,6 @@ from toolchain.validate.minimal import removable
 
 STEPS = ROOT / "problems" / "cohoma"
 runner = CliRunner()
-
-STEP1_LINES = """\
-0.1: explore_air(uav1, L1, L5) [4]
-0.1: explore_ground(ugv1, L1, L5) [4]
-4.2: fly(uav1, L5, L8) [4]
-4.2: walk(H, L1, L5) [12]
-8.3: explore_air(uav1, L8, L5) [4]
-8.4: explore_ground(ugv1, L5, L8) [4]
-16.3: walk(H, L5, L8) [12]
-"""
 
 
 SHIPPED = 'minimize = ["makespan", "robot_distance"]'

@@ -171,6 +171,19 @@ def guarded(func: Callable[P, R]) -> Callable[P, R]:
     return wrapper
 
 
+ModelOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--model",
+        "-m",
+        metavar="MODEL",
+        show_default=False,
+        help="For a mission: natural, optimized or route (default: route, or optimized where "
+        "the route model cannot plan the mission, with a note saying why).",
+    ),
+]
+
+
 @app.callback(invoke_without_command=True)
 def _root(
     version: Annotated[bool, typer.Option("--version", help="Print the version.")] = False,
@@ -216,17 +229,7 @@ def dump(files: Files) -> None:
 @guarded
 def render(
     mission: Annotated[Path, typer.Argument(help="The mission (TOML).")],
-    model: Annotated[
-        str | None,
-        typer.Option(
-            "--model",
-            "-m",
-            metavar="MODEL",
-            show_default=False,
-            help="natural, optimized or route (default: route, or optimized where the route "
-            "model cannot plan the mission, with a note saying why).",
-        ),
-    ] = None,
+    model: ModelOpt = None,
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("out"),
     force: Annotated[
         bool, typer.Option("--force", help="Overwrite files that were edited by hand.")
@@ -320,17 +323,6 @@ def check_plan_options(
         _refuse("--max-depth", max_depth, f"a whole number from 0 to {MAX_DEPTH}")
 
 
-ModelOpt = Annotated[
-    str | None,
-    typer.Option(
-        "--model",
-        "-m",
-        metavar="MODEL",
-        show_default=False,
-        help="For a mission: natural, optimized or route (default: route, or optimized where "
-        "the route model cannot plan the mission, with a note saying why).",
-    ),
-]
 ModeOpt = Annotated[
     str,
     typer.Option(
