@@ -89,7 +89,6 @@ class RouteProblem:
         for o in mission.unsecured_obstacles:
             self._blocking[o.at] = (*self._blocking.get(o.at, ()), o)
         self._moves: dict[tuple[str, str], dict[str, int]] = {}
-        self._journeys: dict[str, dict[str, int]] = {}
         self._hops: dict[tuple[str, str, str, bool], Hop] = {}
         self._able: dict[Need, tuple[Vehicle, ...]] = {}
         self._kinds: dict[str, Kind] = {}
@@ -137,21 +136,7 @@ class RouteProblem:
     def journey(self, robot: Vehicle, to: str) -> int | None:
         """A lower bound on the minutes ``robot`` needs to get from its start to ``to`` by any
         actions: each edge at the faster of moving and exploring it (None: never)."""
-        if robot.name not in self._journeys:
-            kind = self.kind(robot)
-            graph = nx.Graph()
-            for e in self.mission.edges_for(kind):
-                minutes = self.mission.duration(kind, e)
-                if kind.explores:
-                    minutes = min(minutes, self.mission.explore_duration(kind, e))
-                graph.add_edge(e.a, e.b, weight=minutes)
-            self._journeys[robot.name] = (
-                nx.single_source_dijkstra_path_length(graph, robot.at)
-                if robot.at in graph
-                else {robot.at: 0}
-            )
-        found = self._journeys[robot.name].get(to)
-        return None if found is None else int(found)
+        return self.fastest(robot, robot.at, to)
 
     def fastest(self, robot: Vehicle, a: str, b: str) -> int | None:
         """A lower bound on the minutes ``robot`` needs from ``a`` to ``b`` by any actions
