@@ -135,27 +135,32 @@ def _all_schedules(mission, robots, moves, needs):  # type: ignore[no-untyped-de
 
     state = {r.name: (r.at, Fraction(0)) for r in robots}  # where, free from
 
-    def extend(left: list, ends: dict):  # type: ignore[no-untyped-def]
-        if not left:
-            yield dict(ends), dict(state)
+    # A robot's jobs depend on nothing but its own earlier jobs: each way of doing the needs
+    # is an ordered list of jobs per robot (the first robot's, then the next one's, ...),
+    # each met once (not once per interleaving of the robots' lists).
+    def extend(i: int, left: list, ends: dict):  # type: ignore[no-untyped-def]
+        if i == len(robots):
+            if not left:
+                yield dict(ends), dict(state)
             return
+        robot = robots[i]
+        yield from extend(i + 1, left, ends)  # robot i does nothing more
+        at, free = state[robot.name]
         for n in left:
             rest = [m for m in left if m is not n]
-            for robot in robots:
-                at, free = state[robot.name]
-                for a, b, minutes in options(n, robot):
-                    if at == a:
-                        start = free
-                    else:
-                        d = moves[robot.kind][at].get(a)
-                        if d is None:
-                            continue
-                        start = free + d + TICK
-                    end = start + minutes
-                    state[robot.name] = (b, end + TICK)
-                    ends[n] = end
-                    yield from extend(rest, ends)
-                    del ends[n]
-                    state[robot.name] = (at, free)
+            for a, b, minutes in options(n, robot):
+                if at == a:
+                    start = free
+                else:
+                    d = moves[robot.kind][at].get(a)
+                    if d is None:
+                        continue
+                    start = free + d + TICK
+                end = start + minutes
+                state[robot.name] = (b, end + TICK)
+                ends[n] = end
+                yield from extend(i, rest, ends)  # robot i's next job, or none
+                del ends[n]
+                state[robot.name] = (at, free)
 
-    yield from extend(occupying, ends0)
+    yield from extend(0, occupying, ends0)
