@@ -11,7 +11,9 @@ Markers (registered in pyproject.toml; ``--strict-markers`` refuses any other):
   binary itself is not seen, and its tests carry the marker by hand.
 
 Hypothesis: profile ``ci`` (derandomized, no deadline, no example database) when ``CI`` is
-set, else ``dev`` (random, no deadline); ``HYPOTHESIS_PROFILE`` chooses another.
+set, else ``dev`` (random, no deadline); ``HYPOTHESIS_PROFILE`` chooses another. A property
+sets its example count with :func:`examples`: the full count with ``--slow``, a quarter of
+it in the default run.
 """
 
 from __future__ import annotations
@@ -103,6 +105,15 @@ settings.register_profile(
 settings.register_profile("dev", deadline=None, print_blob=True, suppress_health_check=_HEALTH)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if on_ci() else "dev"))
 
+_FULL_COUNTS = {"on": False}  # set by pytest_configure, before any test module is imported
+
+
+def examples(full: int) -> int:
+    """How many examples a property tries: ``full`` with ``--slow`` (``make test-slow``), a
+    quarter of it (at least 5) in the default run, which stays under its time budget. Read
+    when the test module is imported, which is after :func:`pytest_configure`."""
+    return full if _FULL_COUNTS["on"] else max(5, full // 4)
+
 
 # -------------------------------------------------------------------------- markers
 
@@ -111,6 +122,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption(
         "--slow", action="store_true", help="also run the tests marked slow (make test-slow)"
     )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    _FULL_COUNTS["on"] = bool(config.getoption("--slow"))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

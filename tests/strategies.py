@@ -13,6 +13,8 @@ Entry points: :func:`models` (the whole thing), and its parts :func:`exprs`,
 
 from __future__ import annotations
 
+import operator
+import string
 from dataclasses import fields, is_dataclass, replace
 from fractions import Fraction
 from typing import Literal, TypeVar
@@ -79,10 +81,13 @@ T = TypeVar("T")
 
 # ------------------------------------------------------------------------ names
 
-names = st.from_regex(r"[A-Za-z][A-Za-z0-9_]{0,5}", fullmatch=True).filter(
+_FIRST = string.ascii_letters
+_REST = string.ascii_letters + string.digits + "_"
+names = st.builds(operator.add, st.sampled_from(_FIRST), st.text(_REST, max_size=5)).filter(
     lambda n: n not in KEYWORDS
 )
-"""A name that is no keyword anywhere in the grammar."""
+"""A name that is no keyword anywhere in the grammar: ``[A-Za-z][A-Za-z0-9_]{0,5}`` (built
+from its two parts: cheaper to draw than ``st.from_regex``)."""
 
 type_names = names.filter(lambda n: n.lower() not in KEYWORDS)
 

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from tests.conftest import ROOT, corpus
+from tests.conftest import ROOT, corpus, examples
 from tests.strategies import models
 from toolchain import pipeline
 from toolchain.anml.layout import format_text, read_pieces
@@ -140,14 +140,14 @@ def test_a_syntax_error_is_the_parsers_positioned_error() -> None:
     assert "expected ';'" in diagnostic.message
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(models())
 def test_canonical_text_is_left_as_it_is(model) -> None:  # type: ignore[no-untyped-def]
     text = write(model)
     assert format_text(text) == text
 
 
-@settings(max_examples=40)
+@settings(max_examples=examples(40))
 @given(models(), st.randoms(use_true_random=False))
 def test_blanks_put_anywhere_are_taken_out(model, rng: random.Random) -> None:  # type: ignore[no-untyped-def]
     canonical = write(model)

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, examples
 from toolchain import pipeline
 from toolchain.chronicles.model import Model
 from toolchain.diagnostics import HanmlError
@@ -27,7 +27,9 @@ TEXT = st.text(st.characters(exclude_categories=()), max_size=10)
 FILE_NAME = st.text(
     st.characters(exclude_characters="/\x00", exclude_categories=("Cs",)), min_size=1, max_size=10
 ).filter(lambda name: name not in (".", ".."))
-SETTINGS = settings(max_examples=25, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(
+    max_examples=examples(25), suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 def _copy(directory: Path, stem: str, source: Path, suffix: str) -> Path:

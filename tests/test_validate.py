@@ -27,7 +27,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from tests.conftest import FIXTURES, ROOT
+from tests.conftest import FIXTURES, ROOT, examples
 from toolchain import pipeline, present
 from toolchain.anml.parser import parse_files, parse_sources
 from toolchain.chronicles.model import Model
@@ -824,7 +824,7 @@ def mutations(draw: st.DrawFn) -> tuple[str, int, Any]:
 
 
 @pytest.mark.aries
-@settings(max_examples=25)
+@settings(max_examples=examples(25))
 @given(edit=mutations())
 def test_mutated_plans_are_rejected_unless_still_valid(
     step1: pipeline.PlanJob, step1_conversion: Conversion, edit: tuple[str, int, Any]

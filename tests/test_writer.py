@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings
 
-from tests.conftest import ROOT, corpora_dir, corpus
+from tests.conftest import ROOT, corpora_dir, corpus, examples
 from tests.strategies import GRAMMAR_WORDS, models, models_with_keyword_names, names_in
 from toolchain.anml.parser import parse_files, parse_text
 from toolchain.anml.writer import write, write_domain, write_expr, write_interval, write_problem
@@ -131,13 +131,13 @@ def test_the_project_files_are_found_and_the_error_fixtures_exist() -> None:
 # --------------------------------------------------------------------- property
 
 
-@settings(max_examples=200)
+@settings(max_examples=examples(200))
 @given(models())
 def test_generated_models_round_trip(model: Model) -> None:
     assert_round_trip(model)
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(models(split=True))
 def test_domain_and_problem_files_read_together(model: Model) -> None:
     domain, problem = write_domain(model.domain), write_problem(model.problem)
@@ -150,7 +150,7 @@ def test_domain_and_problem_files_read_together(model: Model) -> None:
         assert parse_files(paths) == model
 
 
-@settings(max_examples=100)
+@settings(max_examples=examples(100))
 @given(models_with_keyword_names())
 def test_keywords_as_names_round_trip_or_are_refused(model: Model) -> None:
     """Names that are keywords elsewhere: written so they read back, or refused."""
