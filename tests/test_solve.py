@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import stat
+import subprocess
 import sys
 from fractions import Fraction
 from pathlib import Path
@@ -220,6 +221,50 @@ def test_a_crash_at_start_quotes_the_panic(tmp_path: Path) -> None:
     message = info.value.diagnostics[0].message
     assert message.startswith("Aries crashed: thread 'main' panicked at src/bin/server.rs:12:9:")
     assert "injected" in message
+
+
+class _NeverReady:
+    """A gRPC channel-ready future whose server never answers: each wait times out at once."""
+
+    def __init__(self) -> None:
+        self.asked: list[float | None] = []
+        self.cancelled = False
+
+    def result(self, timeout: float | None = None) -> None:
+        import grpc
+
+        self.asked.append(timeout)
+        raise grpc.FutureTimeoutError()
+
+    def cancel(self) -> bool:
+        self.cancelled = True
+        return True
+
+
+def test_the_wait_for_a_server_that_is_gone_ends_at_once() -> None:
+    """up-aries waits 2 s for its server to answer; once the server process has exited (a
+    crash at start) the wait ends with the same timeout at the next look, while a live
+    server is waited for until the end of the time up-aries gives it."""
+    import grpc
+
+    from toolchain.aries_process import _ReadyUnlessGone
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    never = _NeverReady()
+    with pytest.raises(grpc.FutureTimeoutError):
+        _ReadyUnlessGone(never, gone).result(5)
+    assert len(never.asked) == 1 and never.cancelled
+    alive = subprocess.Popen(["sleep", "30"])
+    try:
+        never = _NeverReady()
+        with pytest.raises(grpc.FutureTimeoutError):
+            _ReadyUnlessGone(never, alive).result(0.2)
+        assert len(never.asked) > 1 and never.cancelled
+        assert all(t is not None and t <= _ReadyUnlessGone.SLICE for t in never.asked)
+    finally:
+        alive.kill()
+        alive.wait()
 
 
 @pytest.mark.aries  # the real Aries, behind a wrapper the harness does not see

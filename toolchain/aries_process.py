@@ -17,7 +17,12 @@ up-aries starts its server (``up-aries … serve``) with :class:`subprocess.Pope
   would leave an ``aries-PORT.*`` file in the temp dir);
 * killed when it outlives the **deadline** (a ``time.monotonic()`` value), and at the end of
   the solve, whatever the way out (a result, an exception, a signal turned into one by the
-  CLI).
+  CLI);
+* given up at once when it **exits before it answers** (a crash at start): up-aries waits
+  up to 2 s for its server (``grpc.channel_ready_future(channel).result(2)``); a server that
+  is gone will never answer, so its wait ends with the timeout up-aries expects as soon as the
+  process is seen gone (:class:`_ReadyUnlessGone`), and the crash is reported (or the known
+  race run again) without the 2 s.
 
 The parent-death signal belongs to the thread that started the process: a solve started in a
 thread must end before its thread does (every caller here solves in the calling thread).
@@ -109,17 +114,20 @@ class AriesProcesses:
     def __enter__(self) -> AriesProcesses:
         from up_aries import solver as aries_solver
 
-        original_subprocess, original_tempfile = aries_solver.subprocess, aries_solver.tempfile
+        original = aries_solver.subprocess, aries_solver.tempfile, aries_solver.grpc
         aries_solver.subprocess = types.SimpleNamespace(
             **{**vars(subprocess), "Popen": self._popen}
         )
         aries_solver.tempfile = types.SimpleNamespace(
             **{**vars(tempfile), "NamedTemporaryFile": _anonymous_file}
         )
+        grpc = original[2]
+        aries_solver.grpc = types.SimpleNamespace(
+            **{**vars(grpc), "channel_ready_future": self._channel_ready_future}
+        )
 
         def restore() -> None:
-            aries_solver.subprocess = original_subprocess
-            aries_solver.tempfile = original_tempfile
+            aries_solver.subprocess, aries_solver.tempfile, aries_solver.grpc = original
 
         self._restore = restore
         if self.deadline is not None:
@@ -142,6 +150,14 @@ class AriesProcesses:
         if self.deadline is not None and time.monotonic() >= self.deadline:
             self._expire()
         return process
+
+    def _channel_ready_future(self, channel: Any) -> _ReadyUnlessGone:
+        """up-aries's wait for the server it has just started (the last process here)."""
+        import grpc
+
+        with self._lock:
+            process = self.processes[-1] if self.processes else None
+        return _ReadyUnlessGone(grpc.channel_ready_future(channel), process)
 
     @staticmethod
     def _watch(group: int) -> subprocess.Popen[bytes]:
@@ -175,3 +191,32 @@ class AriesProcesses:
                 kill_group(process)
                 with contextlib.suppress(Exception):
                     process.wait(timeout=5)
+
+
+class _ReadyUnlessGone:
+    """A gRPC channel-ready future that also watches the server process: its
+    :meth:`result` waits in short slices and, once the process has exited, raises the
+    timeout at once (module docstring). Anything else is the gRPC future's."""
+
+    SLICE = 0.02  # seconds between two looks at the process
+
+    def __init__(self, future: Any, process: subprocess.Popen[Any] | None) -> None:
+        self._future = future
+        self._process = process
+
+    def result(self, timeout: float | None = None) -> Any:
+        import grpc
+
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = self.SLICE if end is None else max(0.0, min(self.SLICE, end - time.monotonic()))
+            try:
+                return self._future.result(left)
+            except grpc.FutureTimeoutError:
+                gone = self._process is not None and self._process.poll() is not None
+                if gone or (end is not None and time.monotonic() >= end):
+                    self._future.cancel()
+                    raise
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._future, name)
