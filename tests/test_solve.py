@@ -228,7 +228,7 @@ class _NeverReady:
 
     def __init__(self) -> None:
         self.asked: list[float | None] = []
-        self.cancelled = False
+        self.cancelled = self.closed = False
 
     def result(self, timeout: float | None = None) -> None:
         import grpc
@@ -240,11 +240,15 @@ class _NeverReady:
         self.cancelled = True
         return True
 
+    def close(self) -> None:  # the channel's, here on the same stand-in
+        self.closed = True
+
 
 def test_the_wait_for_a_server_that_is_gone_ends_at_once() -> None:
     """up-aries waits 2 s for its server to answer; once the server process has exited (a
-    crash at start) the wait ends with the same timeout at the next look, while a live
-    server is waited for until the end of the time up-aries gives it."""
+    crash at start) the wait ends with the same timeout at the next look, and the channel is
+    closed (a gRPC thread left polling it was seen to abort the next Aries at its fork);
+    a live server is waited for until the end of the time up-aries gives it."""
     import grpc
 
     from toolchain.aries_process import _ReadyUnlessGone
@@ -253,14 +257,14 @@ def test_the_wait_for_a_server_that_is_gone_ends_at_once() -> None:
     gone.wait()
     never = _NeverReady()
     with pytest.raises(grpc.FutureTimeoutError):
-        _ReadyUnlessGone(never, gone).result(5)
-    assert len(never.asked) == 1 and never.cancelled
+        _ReadyUnlessGone(never, gone, never).result(5)
+    assert len(never.asked) == 1 and never.cancelled and never.closed
     alive = subprocess.Popen(["sleep", "30"])
     try:
         never = _NeverReady()
         with pytest.raises(grpc.FutureTimeoutError):
-            _ReadyUnlessGone(never, alive).result(0.2)
-        assert len(never.asked) > 1 and never.cancelled
+            _ReadyUnlessGone(never, alive, never).result(0.2)
+        assert len(never.asked) > 1 and never.cancelled and never.closed
         assert all(t is not None and t <= _ReadyUnlessGone.SLICE for t in never.asked)
     finally:
         alive.kill()

@@ -157,7 +157,7 @@ class AriesProcesses:
 
         with self._lock:
             process = self.processes[-1] if self.processes else None
-        return _ReadyUnlessGone(grpc.channel_ready_future(channel), process)
+        return _ReadyUnlessGone(grpc.channel_ready_future(channel), process, channel)
 
     @staticmethod
     def _watch(group: int) -> subprocess.Popen[bytes]:
@@ -200,9 +200,12 @@ class _ReadyUnlessGone:
 
     SLICE = 0.02  # seconds between two looks at the process
 
-    def __init__(self, future: Any, process: subprocess.Popen[Any] | None) -> None:
+    def __init__(
+        self, future: Any, process: subprocess.Popen[Any] | None, channel: Any = None
+    ) -> None:
         self._future = future
         self._process = process
+        self._channel = channel
 
     def result(self, timeout: float | None = None) -> Any:
         import grpc
@@ -216,6 +219,8 @@ class _ReadyUnlessGone:
                 gone = self._process is not None and self._process.poll() is not None
                 if gone or (end is not None and time.monotonic() >= end):
                     self._future.cancel()
+                    if self._channel is not None:  # no gRPC thread left at the next fork
+                        self._channel.close()
                     raise
 
     def __getattr__(self, name: str) -> Any:
