@@ -7,6 +7,7 @@ import json
 import stat
 from fractions import Fraction
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -113,7 +114,8 @@ NATURAL_DEPTH = 6  # step 1 needs six levels in both models
     ("step", "depth", "makespan", "route"),
     [
         ("step1", 6, 28, ["L1", "L5", "L8"]),
-        ("step2", 7, 37, ["L1", "L2", "L7", "L8"]),
+        # step 2 is the step-3 route without the trap: steps 1 and 3 are the default run's
+        pytest.param("step2", 7, 37, ["L1", "L2", "L7", "L8"], marks=pytest.mark.slow),
         ("step3", 7, 45, ["L1", "L2", "L7", "L8"]),
     ],
 )
@@ -191,11 +193,23 @@ def test_first_mode_plans_are_valid_whatever_their_makespan() -> None:
 
 
 @pytest.mark.aries
-def test_cli_text_json_and_raw(tmp_path: Path) -> None:
+def test_cli_text_json_and_raw(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One real solve through the CLI, printed as text; the same job printed as JSON and
+    raw, as ``--json`` and ``--raw`` print it (the options' wiring to ``plan_output`` is
+    tests/test_cli_wiring.py's): one solve, not three."""
+    jobs: list[pipeline.PlanJob] = []
+    solve = pipeline.plan
+
+    def plan(*args: Any, **kwargs: Any) -> pipeline.PlanJob:
+        jobs.append(solve(*args, **kwargs))
+        return jobs[-1]
+
+    monkeypatch.setattr(pipeline, "plan", plan)
     args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
     args += ["--max-depth", "6", "--quiet"]
     text = runner.invoke(app, args)
     assert text.exit_code == 0, text.output
+    (job,) = jobs
     lines = text.output.splitlines()
     assert lines[0] == "Plan for cohoma-step1, optimized model"
     # several plans are optimal (the robots may explore L1–L5 from either end): the humans
@@ -203,7 +217,7 @@ def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     (first,) = [line for line in lines if line.startswith("H  ")]
     assert first.startswith("H     04:00–") and ("H → L8 via L5" in first or "H → L5" in first)
     assert "makespan 28:00 (optimal within depth 6)" in lines
-    data = json.loads(runner.invoke(app, [*args, "--json"]).output)
+    data = json.loads(pipeline.plan_output(job, "json").out)
     assert data["makespan"] == 28 and data["status"] == "optimal"
     assert [v["name"] for v in data["vehicles"]] == ["H", "uav1", "ugv1"]
     walks = data["vehicles"][0]["steps"]
@@ -214,7 +228,7 @@ def test_cli_text_json_and_raw(tmp_path: Path) -> None:
     assert {"walk", "explore_air", "explore_ground"} <= names
     assert names <= {"walk", "explore_air", "explore_ground", "fly", "roll"}
     assert data["plan"]["decomposition"], "the raw plan keeps its decomposition"
-    raw = runner.invoke(app, [*args, "--raw"]).output
+    raw = pipeline.plan_output(job, "raw").out
     assert raw.startswith("actions:\n") and "decomposition:" in raw and "freedom" in raw
 
 

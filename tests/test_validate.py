@@ -466,11 +466,25 @@ def test_hanml_plan_validates_every_plan(step1: pipeline.PlanJob, tmp_path: Path
 
 
 @pytest.mark.aries
-def test_the_cli_prints_the_verdict_last() -> None:
+def test_the_cli_prints_the_verdict_last(
+    step1: pipeline.PlanJob, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``hanml plan`` on the module's real solve of step 1 (the same options; the CLI's job
+    handed back, not solved a second time)."""
+    asked: list[dict[str, Any]] = []
+
+    def plan(inputs: list[Path], **options: Any) -> pipeline.PlanJob:
+        asked.append(options)
+        assert inputs == [STEPS / "step1.toml"]
+        return step1
+
+    monkeypatch.setattr(pipeline, "plan", plan)
     args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
     args += ["--max-depth", "6", "-q"]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
+    (options,) = asked
+    assert (options["model"], options["mode"], options["max_depth"]) == ("optimized", "optimal", 6)
     assert result.output.endswith("\nvalidated: the plan is valid\n")
 
 
@@ -490,6 +504,14 @@ def test_an_invalid_planner_plan_is_a_loud_error(monkeypatch: pytest.MonkeyPatch
         return result
 
     monkeypatch.setattr(solving, "solve", broken)
+    jobs: list[pipeline.PlanJob] = []
+    planning = pipeline.plan
+
+    def plan(*args: Any, **kwargs: Any) -> pipeline.PlanJob:
+        jobs.append(planning(*args, **kwargs))
+        return jobs[-1]
+
+    monkeypatch.setattr(pipeline, "plan", plan)
     args = ["plan", str(STEPS / "step1.toml"), "-m", "optimized", "--mode", "optimal"]
     args += ["--max-depth", "6", "-q"]
     result = runner.invoke(app, args)
@@ -497,8 +519,9 @@ def test_an_invalid_planner_plan_is_a_loud_error(monkeypatch: pytest.MonkeyPatch
     assert "error: the planner's plan is invalid" in result.output
     assert "needs explored_ground(" in result.output
     assert "Plan for" not in result.output  # nobody gets to see it as a plan
-    raw = runner.invoke(app, [*args, "--raw"])
-    assert raw.exit_code == 8 and raw.output.startswith("actions:\n")
+    (job,) = jobs  # --raw prints the same job so (its wiring: tests/test_cli_wiring.py)
+    raw = pipeline.plan_output(job, "raw")
+    assert raw.code == 8 and raw.out.startswith("actions:\n")
 
 
 @pytest.mark.aries
