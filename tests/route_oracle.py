@@ -8,6 +8,7 @@ handful of needs only."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 from fractions import Fraction
 
@@ -26,8 +27,10 @@ def _moves(mission: Mission, kind: str) -> dict[str, dict[str, int]]:
     return {a: dict(d) for a, d in nx.all_pairs_dijkstra_path_length(graph)}
 
 
+@functools.cache
 def optimum(mission: Mission) -> Fraction:
-    """The smallest makespan, in time units with ticks, over the plans described above."""
+    """The smallest makespan, in time units with ticks, over the plans described above
+    (remembered: several test modules ask it of the same missions)."""
     at_place: dict[str, list] = {}  # type: ignore[type-arg]
     for o in mission.unsecured_obstacles:
         at_place.setdefault(o.at, []).append(o)

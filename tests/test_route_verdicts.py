@@ -54,9 +54,10 @@ def test_reference_steps_are_certified_optimal(step: str, minutes: int) -> None:
 
 @pytest.mark.aries
 def test_aries_proves_what_the_bounds_do_not() -> None:
-    """The UAV must come back in "middle": the bounds leave the way back out, Aries proves."""
+    """The UAV must come back in "middle": the bounds leave the way back out, Aries proves
+    (the route scheduler left out: it would prove it first)."""
     mission = MISSIONS["middle"]
-    run = plan_route(mission, "middle", mode="optimal", timeout=60)
+    run = plan_route(mission, "middle", mode="optimal", timeout=60, scheduler=False)
     assert choose(mission).lower_bound < run.plan.makespan == optimum(mission)
     assert run.validation.valid
     assert run.verdict.kind == "optimal" and run.verdict.words() == "optimal"
@@ -93,7 +94,7 @@ def test_a_crashing_aries_leaves_the_first_plan_best_found(
     fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("HANML_ARIES_EXECUTABLE", str(fake))
     mission = MISSIONS["middle"]
-    run = plan_route(mission, "middle", mode="optimal", timeout=20)
+    run = plan_route(mission, "middle", mode="optimal", timeout=20, scheduler=False)
     assert run.verdict.kind == "best found" and run.validation.valid
     assert run.plan.makespan == choose(mission).schedule.makespan
     assert run.verdict.words().startswith("best found, lower bound ")
@@ -236,7 +237,9 @@ def test_symmetry_breaking_keeps_the_optimum() -> None:
     best = optimum(TWINS)
     assert choose(TWINS).lower_bound < best
     for symmetry in (True, False):
-        run = plan_route(TWINS, "twins", mode="optimal", timeout=60, symmetry=symmetry)
+        run = plan_route(
+            TWINS, "twins", mode="optimal", timeout=60, symmetry=symmetry, scheduler=False
+        )
         assert run.plan.makespan == best and run.validation.valid
         assert run.verdict.kind == "optimal", (symmetry, run.verdict)
         assert "Aries proved" in run.verdict.certificate
@@ -252,7 +255,7 @@ def test_scatter_verdicts_are_true(places: int, seed: int) -> None:
     mission = tiny_scatter(places, seed)
     best = optimum(mission)
     assert choose(mission).lower_bound < best  # Aries has to search
-    run = plan_route(mission, "scatter", mode="optimal", timeout=60)
+    run = plan_route(mission, "scatter", mode="optimal", timeout=60, scheduler=False)
     assert run.validation.valid
     assert run.verdict.lower_bound <= best <= run.plan.makespan
     if run.verdict.kind != "best found":  # a proof must be right

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from toolchain.pipeline.objectives import Lexicographic, Solved
     from toolchain.pipeline.planning import PlanJob
     from toolchain.routes.choose import Choice
+    from toolchain.routes.schedule import Schedule
     from toolchain.routes.selection import Selection
     from toolchain.solve import SolveResult
     from toolchain.validate import Report
@@ -30,6 +31,13 @@ if TYPE_CHECKING:
 
 ROUTE = "route"
 """The route model's name (``--model route``)."""
+
+SCHEDULER_SHARE = 0.5
+"""The route scheduler searches within this share of the time limit; Aries gets the rest
+when the scheduler proves nothing."""
+
+SCHEDULER_NODES = 50_000_000
+"""... and within this many nodes (the time limit ends it first on any machine)."""
 
 HORIZON = 10_000
 """Aries plans within this many time units (its ``ARIES_PLANNING_HORIZON``): beyond it, its
@@ -78,6 +86,7 @@ class RouteRun:
     verdict: Verdict
     result: SolveResult | None
     first_seconds: float  # from the start of planning to the first validated plan
+    searched: Searched | None = None  # the route scheduler's search, when it ran
 
 
 def with_deadline(model: Model, labels: list[str], deadline: int) -> Model:
@@ -328,13 +337,15 @@ def plan_route(
     started: float | None = None,
     cap: int | None = None,
     symmetry: bool = True,
+    scheduler: bool = True,
 ) -> RouteRun:
     """The route model's plan for ``mission``. ``mode``: ``first`` stops at the heuristic's
     plan; ``optimal`` and ``anytime`` then run Aries (``aries-opt``, or the anytime planner)
     unless the bounds already prove that plan optimal. The time limit counts from ``started``
     (``time.monotonic()``; default: now). ``cap``: routes per group in the model (default
     :data:`toolchain.routes.choose.MODEL_ROUTES`); ``symmetry``: identical robots restricted
-    by rank (:mod:`toolchain.routes.symmetry`)."""
+    by rank (:mod:`toolchain.routes.symmetry`); ``scheduler``: the route scheduler searches
+    first (:mod:`toolchain.routes.search`; else Aries alone)."""
     from toolchain.routes.choose import choose
     from toolchain.routes.plan import plan_of
     from toolchain.validate import check_plan
@@ -360,15 +371,82 @@ def plan_route(
     _require_valid(report)
     best, best_report = first, report
     result: SolveResult | None = None
-    if mode != "first" and lower < first.makespan:
-        result = _search(model, choice, first.makespan, timeout, started, on_plan, first_seconds)
+    searched: Searched | None = None
+    ran = mode != "first" and lower < first.makespan
+    if ran and scheduler:
+        from toolchain.solve import DEFAULT_TIMEOUT
+
+        limit = DEFAULT_TIMEOUT if timeout is None else timeout
+        searched, found = _schedule_routes(
+            choice, model, started + SCHEDULER_SHARE * limit, started, on_plan, on_bound
+        )
+        if found is not None:
+            best, best_report = found, check_plan(model, found, minutes_per_unit=mpu)
+    if ran and (searched is None or not searched.complete):
+        bound = lower if searched is None else max(lower, searched.lower_bound)
+        if best.makespan > bound:
+            result = _search(model, choice, best.makespan, timeout, started, on_plan, first_seconds)
         if result is not None and result.plan is not None and result.plan.makespan < best.makespan:
             # validated against the model without the deadline; an invalid plan is reported
             # (exit 8), never shown
             best = result.plan
             best_report = check_plan(model, best, minutes_per_unit=mpu)
-    verdict = decide(choice, best.makespan, result, ran=mode != "first" and lower < first.makespan)
-    return RouteRun(choice, model, best, best_report, verdict, result, first_seconds)
+    verdict = decide(choice, best.makespan, result, ran=ran, searched=searched)
+    return RouteRun(choice, model, best, best_report, verdict, result, first_seconds, searched)
+
+
+@dataclass(frozen=True)
+class Searched:
+    """What the route scheduler proved over every route (toolchain.routes.search)."""
+
+    combinations: int
+    complete: bool
+    lower_bound: Fraction  # time units: no plan ends sooner
+
+
+def _schedule_routes(
+    choice: Choice,
+    model: Model,
+    deadline: float,
+    started: float,
+    on_plan: Callable[[Fraction, float], None] | None,
+    on_bound: Callable[[Fraction], None] | None,
+) -> tuple[Searched, Plan | None]:
+    """The route scheduler over the selection (toolchain.routes.search) until ``deadline``
+    (``time.monotonic()``): what it proved, and its best plan when better than the first
+    (validated on ``model``: a plan it rejects is our bug, an internal error)."""
+    from toolchain.routes.exact import Budget
+    from toolchain.routes.finish import finished
+    from toolchain.routes.plan import plan_of
+    from toolchain.routes.problem import TICKS
+    from toolchain.routes.search import search
+    from toolchain.routes.symmetry import Symmetry, need_order
+    from toolchain.validate import check_plan
+
+    problem, selection = choice.problem, choice.selection
+    order = need_order(selection)
+    symmetry = Symmetry(problem, order, choice.symmetry)
+
+    def finish(schedule: Schedule) -> Schedule:
+        return finished(problem, symmetry.canonical(schedule, order))
+
+    def better(schedule: Schedule) -> None:
+        if on_plan is not None:
+            on_plan(schedule.makespan, time.monotonic() - started)
+
+    budget = Budget(SCHEDULER_NODES, deadline)
+    done = search(selection, choice.schedule, budget, finish, on_better=better)
+    lower = Fraction(done.lower, TICKS)
+    if on_bound is not None and not done.complete and lower > choice.lower_bound:
+        on_bound(lower)
+    if not problem.moves_only:  # plans may travel faster than the scheduler's moves
+        lower = choice.lower_bound
+    proved = Searched(done.combinations, done.complete, max(lower, choice.lower_bound))
+    if done.schedule is None:
+        return proved, None
+    plan = plan_of(selection, done.schedule)
+    _require_valid(check_plan(model, plan, minutes_per_unit=choice.problem.mission.units.time))
+    return proved, plan
 
 
 def own_routes(choice: Choice) -> Choice:
@@ -438,10 +516,15 @@ def searched_everything(result: SolveResult) -> bool:
 
 
 def decide(
-    choice: Choice, makespan: Fraction, result: SolveResult | None, ran: bool = True
+    choice: Choice,
+    makespan: Fraction,
+    result: SolveResult | None,
+    ran: bool = True,
+    searched: Searched | None = None,
 ) -> Verdict:
-    """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts"); ``ran``: Aries was
-    started (``result`` None then: it crashed before a plan of its own)."""
+    """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts"); ``ran``: the
+    searches were started (``result`` None then: Aries did not run, or crashed before a
+    plan of its own); ``searched``: what the route scheduler proved."""
     selection = choice.selection
     lower = choice.lower_bound
     routes = sum(len(c.routes) for c in selection.groups)
@@ -450,6 +533,27 @@ def decide(
         if choice.parking > selection.lower_bound():
             why = "no robot of the objective can reach its place sooner (its fastest way)"
         return Verdict("optimal", makespan, makespan, routes, why)
+    if searched is not None and searched.lower_bound >= makespan:
+        return Verdict(
+            "optimal",
+            makespan,
+            makespan,
+            routes,
+            f"the route scheduler searched every schedule of the "
+            f"{_combinations(searched.combinations)} of routes that could end sooner; every "
+            "other route's bound is at least this makespan",
+        )
+    if searched is not None and searched.complete and choice.problem.moves_only:
+        return Verdict(
+            "optimal among routes",
+            makespan,
+            max(lower, searched.lower_bound),
+            routes,
+            f"the route scheduler searched every schedule of the {_routes(routes)} with the "
+            "best bounds; other routes were not searched",
+        )
+    if searched is not None:
+        lower = max(lower, searched.lower_bound)
     proven = (
         result is not None
         and choice.problem.moves_only
@@ -476,16 +580,20 @@ def decide(
             "other routes were not searched",
         )
     if not ran:
-        why = "the first plan only (--mode first): Aries did not search"
+        why = "the first plan only (--mode first): no search"
+    elif not choice.problem.moves_only:
+        why = "robots that explore faster than they move may take other ways"
     elif result is None or result.final_crash or result.crashes:
         why = "Aries crashed during the search"
     elif result.timed_out:
         why = "the time limit ended the search"
     else:
         why = f"Aries's search gave no proof ({result.engine_status or 'no answer'})"
-    if result is not None and not choice.problem.moves_only:
-        why = "robots that explore faster than they move may take other ways"
     return Verdict("best found", makespan, lower, routes, why)
+
+
+def _combinations(count: int) -> str:
+    return f"{count} combination" + ("" if count == 1 else "s")
 
 
 def _routes(count: int) -> str:

@@ -12,12 +12,13 @@ from toolchain.diagnostics import Diagnostic, HanmlError
 from toolchain.mission import Mission
 from toolchain.routes.bounds import NEVER, Bounds
 from toolchain.routes.candidates import Candidates, Route, candidates
+from toolchain.routes.exact import Budget, Scheduler, ticks
 from toolchain.routes.finish import finished
 from toolchain.routes.finish import floor as park_floor
 from toolchain.routes.heuristic import ROUTES_TRIED, first_schedules
 from toolchain.routes.improve import improve
 from toolchain.routes.problem import TICKS, Group, RouteProblem
-from toolchain.routes.schedule import Schedule
+from toolchain.routes.schedule import Schedule, timed
 from toolchain.routes.selection import Selection
 from toolchain.routes.symmetry import Symmetry, need_order
 
@@ -31,6 +32,10 @@ routes chosen and the model rendered are the same on every machine and at every 
 
 IMPROVED = 3
 """... the greedy schedules of the best this many route choices."""
+
+FIRST_NODES = 30_000
+"""The route scheduler's nodes (toolchain.routes.exact) on the first schedule's routes,
+after the local search: work, not time, for the same reason."""
 
 EXIT_NO_PLAN = 4
 """The exit code of "no plan exists" (``toolchain.solve.EXIT_UNSOLVABLE``)."""
@@ -84,6 +89,7 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     schedule = min(
         (improve(bounds, s, IMPROVE_BUDGET, floor) for s in tries), key=lambda s: s.makespan
     )
+    schedule = _scheduled(problem, schedule)
     kept = []
     used = []  # the schedule's routes, as the selection holds them (with their tight bound)
     upper = finished(problem, schedule).makespan  # the plan's, robots of the objective parked
@@ -102,6 +108,17 @@ def choose(mission: Mission, cap: int | None = None, symmetry: bool = True) -> C
     schedule = finished(problem, schedule)  # after renaming: the robots' own places
     seconds = time.perf_counter() - started
     return Choice(problem, bounds, selection, schedule, seconds, symmetry, parking)
+
+
+def _scheduled(problem: RouteProblem, schedule: Schedule) -> Schedule:
+    """``schedule``, or the route scheduler's better one on its routes (within FIRST_NODES)."""
+    upper = finished(problem, schedule).makespan
+    found = Scheduler(problem).best(schedule.routes, ticks(upper), Budget(FIRST_NODES))
+    if found.sequences is None:
+        return schedule
+    remote = [j for j in schedule.jobs if not problem.occupies(j.need)]
+    better = timed(problem, schedule.routes, found.sequences, remote)
+    return better if finished(problem, better).makespan < upper else schedule
 
 
 def unsupported(mission: Mission) -> str | None:

@@ -18,7 +18,7 @@ from fractions import Fraction
 
 from toolchain.routes.bounds import Bounds
 from toolchain.routes.problem import TICKS, Explore, Need
-from toolchain.routes.schedule import Job, Schedule, Walk
+from toolchain.routes.schedule import Job, Schedule, timed
 
 KICKED = 3
 """Jobs moved at random by each kick of the iterated local search."""
@@ -236,48 +236,8 @@ class _Search:
     # ------------------------------------------------------------------ the result
 
     def schedule(self) -> Schedule:
-        jobs: list[Job] = list(self.remote.values())
-        for robot, sequence in enumerate(self.sequences):
-            r = self.robots[robot]
-            at, free = r.at, 0
-            for task in sequence:
-                minutes = task.length // TICKS
-                if task.at == at:
-                    jobs.append(Job(r.name, task.need, task.at, task.to, _time(free), minutes))
-                    start = free
-                else:
-                    move = self._move(robot, at, task.at)
-                    assert move is not None
-                    start = free + move + 1
-                    jobs.append(
-                        Job(
-                            r.name,
-                            task.need,
-                            task.at,
-                            task.to,
-                            _time(start),
-                            minutes,
-                            at,
-                            _time(free),
-                            move // TICKS,
-                        )
-                    )
-                at, free = task.to, start + task.length + 1
-        ends = {j.need: j.end for j in jobs}
-        walks = []
-        for route in self.routes:
-            arrived = Fraction(0)
-            for i, hop in enumerate(route.hops):
-                begin = arrived if i == 0 else arrived + Fraction(1, TICKS)
-                for need in hop.needs:
-                    begin = max(begin, ends[need] + Fraction(1, TICKS))
-                walks.append(Walk(route.group.name, hop.f, hop.t, begin, hop.walk))
-                arrived = begin + hop.walk
-        return Schedule(self.routes, tuple(jobs), tuple(walks))
-
-
-def _time(ticks: int) -> Fraction:
-    return Fraction(ticks, TICKS)
+        sequences = [[(t.need, t.at, t.to) for t in s] for s in self.sequences]
+        return timed(self.problem, self.routes, sequences, list(self.remote.values()))
 
 
 def improve(

@@ -4,11 +4,12 @@ one move before it) and the walks, with their times. The heuristic builds schedu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 from toolchain.routes.candidates import Route
-from toolchain.routes.problem import Need
+from toolchain.routes.problem import EPSILON, Explore, Need, RouteProblem
 
 
 @dataclass(frozen=True)
@@ -78,3 +79,60 @@ class Schedule:
 
     def job(self, need: Need) -> Job:
         return next(j for j in self.jobs if j.need == need)
+
+
+Sequence_ = Sequence[tuple[Need, str, str]]
+"""One robot's jobs in order: each need, done from one place (to another, exploring)."""
+
+
+def timed(
+    problem: RouteProblem,
+    routes: tuple[Route, ...],
+    sequences: Sequence[Sequence_],
+    remote: Sequence[Job] = (),
+) -> Schedule:
+    """The schedule of each robot's job sequence (``sequences[i]``: ``problem.robots[i]``'s),
+    each robot as early as it can: one shortest move before a job that starts elsewhere,
+    the action one tick after the move, the next move one tick after the action; the
+    walks as soon as their needs are met, one tick after (``remote``: securings from a
+    distance, kept as they are). The one timing rule of the heuristic's searches."""
+    jobs: list[Job] = list(remote)
+    for robot, sequence in zip(problem.robots, sequences, strict=True):
+        kind = problem.kind(robot)
+        at, free = robot.at, Fraction(0)
+        for need, start_at, end_at in sequence:
+            minutes = (
+                problem.explore_minutes(kind, need.edge)
+                if isinstance(need, Explore)
+                else problem.secure_minutes(need.obstacle)
+            )
+            if start_at == at:
+                job = Job(robot.name, need, start_at, end_at, free, minutes)
+            else:
+                move = problem.move(kind, at, start_at)
+                if move is None:
+                    raise ValueError(f"{robot.name} cannot move from {at} to {start_at}")
+                job = Job(
+                    robot.name,
+                    need,
+                    start_at,
+                    end_at,
+                    free + move + EPSILON,
+                    minutes,
+                    at,
+                    free,
+                    move,
+                )
+            jobs.append(job)
+            at, free = end_at, job.end + EPSILON
+    ends = {j.need: j.end for j in jobs}
+    walks = []
+    for route in routes:
+        arrived = Fraction(0)
+        for i, hop in enumerate(route.hops):
+            begin = arrived if i == 0 else arrived + EPSILON
+            for need in hop.needs:
+                begin = max(begin, ends[need] + EPSILON)
+            walks.append(Walk(route.group.name, hop.f, hop.t, begin, hop.walk))
+            arrived = begin + hop.walk
+    return Schedule(routes, tuple(jobs), tuple(walks))
