@@ -3,7 +3,7 @@ a time, each within a time limit. For every run: the time to the first plan, to 
 plan and to the proof, the makespan, the lower bound and the gap, and whether the run hit
 its limit.
 
-    python -m bench.scale [--limit S] [--paper-limit S] [--models route,route-nosym,...]
+    python -m bench.scale [--limit S] [--paper-limit S] [--models route,route-aries,...]
                           [--sizes 6x6,8x8] [--families together,scatter] [--seeds 1,2,3] [--json]
 
 Three families of arenas:
@@ -16,9 +16,11 @@ Three families of arenas:
   graph, as many places as the W×H grid, robots as slow as the humans or slower, 1–2 groups,
   jammers; one arena per seed.
 
-Models: ``route`` (symmetry breaking on), ``route-nosym`` (the same without it: the
-ablation, measured in the same run), and the paper's ``optimized`` and ``natural`` (anytime
-at the mission's depth bound, their own ``--paper-limit``).
+Models: ``route`` (the default: the route scheduler, then Aries if it proves nothing),
+``route-aries`` (Aries alone: the scheduler's ablation), ``route-nosym`` (Aries alone without
+symmetry breaking: that one's ablation), all measured in the same run, and the paper's
+``optimized`` and ``natural`` (anytime at the mission's depth bound, their own
+``--paper-limit``).
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ FAMILIES = {
     "spread-slow": {"spread": True, "explore_pace": Fraction(4)},
     "scatter": None,  # bench/scatter.py
 }
-MODELS = ("route", "route-nosym", "optimized", "natural")
+MODELS = ("route", "route-aries", "route-nosym", "optimized", "natural")
+ROUTE_MODELS = ("route", "route-aries", "route-nosym")
 
 
 @dataclass
@@ -79,34 +82,34 @@ def _load() -> float:
         return float(f.read().split()[0])
 
 
-def route_row(mission: Mission, name: str, family: str, limit: float, symmetry: bool = True) -> Row:
+def route_row(mission: Mission, name: str, family: str, limit: float, model: str) -> Row:
+    """``route`` (the route scheduler, then Aries), ``route-aries`` (Aries alone) or
+    ``route-nosym`` (Aries alone, no symmetry breaking)."""
     from toolchain.pipeline.routing import plan_route
 
     started = time.monotonic()
     load = _load()
     run = plan_route(
-        mission, name, mode="optimal", timeout=limit, started=started, symmetry=symmetry
+        mission,
+        name,
+        mode="optimal",
+        timeout=limit,
+        started=started,
+        symmetry=model != "route-nosym",
+        scheduler=model == "route",
     )
     verdict = run.verdict
-    makespan = float(run.plan.makespan)
-    best = run.first_seconds
     result = run.result
-    first_plan = run.choice.schedule.makespan
-    if result is not None and result.plan is not None and result.plan.makespan < first_plan:
-        best = next(t for m, t in result.improvements if m == result.makespan)
-    proof = None
-    if verdict.kind != "best found":
-        proof = run.first_seconds if result is None else result.elapsed
     return Row(
         name,
         family,
-        "route" if symmetry else "route-nosym",
+        model,
         verdict.words(mission.units.time),
-        makespan,
+        float(run.plan.makespan),
         float(verdict.lower_bound),
         run.first_seconds,
-        best,
-        proof,
+        run.first_seconds if run.best_seconds is None else run.best_seconds,
+        run.proof_seconds,
         bool(result is not None and result.timed_out),
         load,
     )
@@ -194,8 +197,8 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[Row] = []
     for name, family, mission in arenas(args.sizes, args.families, args.seeds):
         for model in args.models.split(","):
-            if model in ("route", "route-nosym"):
-                row = route_row(mission, name, family, args.limit, model == "route")
+            if model in ROUTE_MODELS:
+                row = route_row(mission, name, family, args.limit, model)
             else:
                 row = paper_row(mission, name, family, model, args.paper_limit)
             rows.append(row)
@@ -206,24 +209,31 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"machine": machine(), **limits, "rows": found}, indent=2))
         return 0
     print(table(rows, args.limit, args.paper_limit, args.seeds))
-    ablation = symmetry_table(rows)
-    if ablation:
-        print()
-        print(ablation)
+    for on_model, off_model, title in ABLATIONS:
+        ablation = ablation_table(rows, on_model, off_model, title)
+        if ablation:
+            print()
+            print(ablation)
     return 0
 
 
-def symmetry_table(rows: list[Row]) -> str:
-    """The route model with and without symmetry breaking, from the same run."""
+ABLATIONS = (
+    ("route", "route-aries", "the route scheduler, on / off (Aries alone)"),
+    ("route-aries", "route-nosym", "symmetry breaking in Aries's model, on / off"),
+)
+
+
+def ablation_table(rows: list[Row], on_model: str, off_model: str, title: str) -> str:
+    """Two variants of the route model on the same arenas, from the same run."""
     pairs = []
     for r in rows:
-        if r.model != "route":
+        if r.model != on_model:
             continue
         other = next(
             (
                 o
                 for o in rows
-                if o.model == "route-nosym" and (o.arena, o.family) == (r.arena, r.family)
+                if o.model == off_model and (o.arena, o.family) == (r.arena, r.family)
             ),
             None,
         )
@@ -232,7 +242,7 @@ def symmetry_table(rows: list[Row]) -> str:
     if not pairs:
         return ""
     lines = [
-        "symmetry breaking, on / off (same run; `—`: no proof or no Aries run):",
+        f"{title} (same run; `—`: no proof):",
         "",
         "| arena | family | makespan on | makespan off | best plan on | best plan off "
         "| proof on | proof off | verdict on | verdict off |",

@@ -87,6 +87,8 @@ class RouteRun:
     result: SolveResult | None
     first_seconds: float  # from the start of planning to the first validated plan
     searched: Searched | None = None  # the route scheduler's search, when it ran
+    best_seconds: float | None = None  # ... to the plan shown (None: the first)
+    proof_seconds: float | None = None  # ... to the proof of its verdict (None: none)
 
 
 def with_deadline(model: Model, labels: list[str], deadline: int) -> Model:
@@ -373,6 +375,7 @@ def plan_route(
     result: SolveResult | None = None
     searched: Searched | None = None
     ran = mode != "first" and lower < first.makespan
+    best_seconds: float | None = None
     if ran and scheduler:
         from toolchain.solve import DEFAULT_TIMEOUT
 
@@ -382,6 +385,8 @@ def plan_route(
         )
         if found is not None:
             best, best_report = found, check_plan(model, found, minutes_per_unit=mpu)
+            best_seconds = searched.best_seconds
+    proof_seconds = None if searched is None or not searched.complete else searched.seconds
     if ran and (searched is None or not searched.complete):
         bound = lower if searched is None else max(lower, searched.lower_bound)
         if best.makespan > bound:
@@ -391,8 +396,26 @@ def plan_route(
             # (exit 8), never shown
             best = result.plan
             best_report = check_plan(model, best, minutes_per_unit=mpu)
+            best_seconds = next(t for m, t in result.improvements if m == result.makespan)
+        if result is not None:
+            proof_seconds = result.elapsed
     verdict = decide(choice, best.makespan, result, ran=ran, searched=searched)
-    return RouteRun(choice, model, best, best_report, verdict, result, first_seconds, searched)
+    if verdict.kind == "best found":
+        proof_seconds = None
+    elif proof_seconds is None:  # the bounds, at once
+        proof_seconds = first_seconds
+    return RouteRun(
+        choice,
+        model,
+        best,
+        best_report,
+        verdict,
+        result,
+        first_seconds,
+        searched,
+        best_seconds,
+        proof_seconds,
+    )
 
 
 @dataclass(frozen=True)
@@ -402,6 +425,9 @@ class Searched:
     combinations: int
     complete: bool
     lower_bound: Fraction  # time units: no plan ends sooner
+    beyond: int = 0  # routes left out of the model, scheduled alone for the bound
+    seconds: float = 0.0  # from the start of planning to the search's end
+    best_seconds: float | None = None  # ... to its best plan (None: it found none)
 
 
 def _schedule_routes(
@@ -430,18 +456,30 @@ def _schedule_routes(
     def finish(schedule: Schedule) -> Schedule:
         return finished(problem, symmetry.canonical(schedule, order))
 
+    times: list[float] = []
+
     def better(schedule: Schedule) -> None:
+        times.append(time.monotonic() - started)
         if on_plan is not None:
-            on_plan(schedule.makespan, time.monotonic() - started)
+            on_plan(schedule.makespan, times[-1])
 
     budget = Budget(SCHEDULER_NODES, deadline)
-    done = search(selection, choice.schedule, budget, finish, on_better=better)
+    done = search(
+        selection, choice.schedule, budget, finish, on_better=better, bounds=choice.bounds
+    )
     lower = Fraction(done.lower, TICKS)
     if on_bound is not None and not done.complete and lower > choice.lower_bound:
         on_bound(lower)
     if not problem.moves_only:  # plans may travel faster than the scheduler's moves
         lower = choice.lower_bound
-    proved = Searched(done.combinations, done.complete, max(lower, choice.lower_bound))
+    proved = Searched(
+        done.combinations,
+        done.complete,
+        max(lower, choice.lower_bound),
+        done.beyond,
+        time.monotonic() - started,
+        times[-1] if times else None,
+    )
     if done.schedule is None:
         return proved, None
     plan = plan_of(selection, done.schedule)
@@ -534,14 +572,20 @@ def decide(
             why = "no robot of the objective can reach its place sooner (its fastest way)"
         return Verdict("optimal", makespan, makespan, routes, why)
     if searched is not None and searched.lower_bound >= makespan:
+        what = (
+            f"route whose bound is below this makespan ({_routes(searched.combinations)}"
+            if len(selection.groups) == 1
+            else "combination of the groups' routes whose bound is below this makespan "
+            f"({_combinations(searched.combinations)}"
+        )
+        if searched.beyond:
+            what += f"; and {_routes(searched.beyond)} the model left out, each alone"
         return Verdict(
             "optimal",
             makespan,
             makespan,
             routes,
-            f"the route scheduler searched every schedule of the "
-            f"{_combinations(searched.combinations)} of routes that could end sooner; every "
-            "other route's bound is at least this makespan",
+            f"the route scheduler searched every schedule on every {what})",
         )
     if searched is not None and searched.complete and choice.problem.moves_only:
         return Verdict(

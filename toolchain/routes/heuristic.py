@@ -13,7 +13,7 @@ from fractions import Fraction
 from toolchain.routes.bounds import Bounds
 from toolchain.routes.candidates import Candidates, Route
 from toolchain.routes.problem import EPSILON, Explore, Need, RouteProblem
-from toolchain.routes.schedule import Job, Schedule, Walk
+from toolchain.routes.schedule import Job, Schedule, Walk, from_afar
 
 ROUTES_TRIED = 24
 """Routes per group given to the greedy scheduler (the best bounds first)."""
@@ -44,8 +44,7 @@ class _Fleet:
             here = need.obstacle.at
             sites = [(here, here)]
             if not problem.on_site(need.obstacle):  # from a distance: at once, anywhere
-                minutes = problem.secure_minutes(need.obstacle)
-                return [Job(r.name, need, here, here, Fraction(0), minutes) for r in robots[:1]]
+                return [from_afar(problem, need)] if robots else []
         for r in robots:
             kind = problem.kind(r)
             minutes = (

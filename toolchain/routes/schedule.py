@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from toolchain.routes.candidates import Route
-from toolchain.routes.problem import EPSILON, Explore, Need, RouteProblem
+from toolchain.routes.problem import EPSILON, Explore, Need, RouteProblem, Secure
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,13 @@ class Schedule:
         return next(j for j in self.jobs if j.need == need)
 
 
+def from_afar(problem: RouteProblem, need: Secure) -> Job:
+    """A securing from a distance: the first able robot, at once (it holds no robot)."""
+    minutes = problem.secure_minutes(need.obstacle)
+    here = need.obstacle.at
+    return Job(problem.securers(need)[0].name, need, here, here, Fraction(0), minutes)
+
+
 Sequence_ = Sequence[tuple[Need, str, str]]
 """One robot's jobs in order: each need, done from one place (to another, exploring)."""
 
@@ -95,7 +102,8 @@ def timed(
     each robot as early as it can: one shortest move before a job that starts elsewhere,
     the action one tick after the move, the next move one tick after the action; the
     walks as soon as their needs are met, one tick after (``remote``: securings from a
-    distance, kept as they are). The one timing rule of the heuristic's searches."""
+    distance, kept as they are; those it lacks are :func:`from_afar`). The one timing rule
+    of the heuristic's searches."""
     jobs: list[Job] = list(remote)
     for robot, sequence in zip(problem.robots, sequences, strict=True):
         kind = problem.kind(robot)
@@ -126,6 +134,13 @@ def timed(
             jobs.append(job)
             at, free = end_at, job.end + EPSILON
     ends = {j.need: j.end for j in jobs}
+    for route in routes:  # a securing from a distance that ``remote`` lacks
+        for hop in route.hops:
+            for need in hop.needs:
+                if need not in ends and isinstance(need, Secure):
+                    job = from_afar(problem, need)
+                    jobs.append(job)
+                    ends[need] = job.end
     walks = []
     for route in routes:
         arrived = Fraction(0)

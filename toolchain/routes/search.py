@@ -13,9 +13,12 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
+from fractions import Fraction
 
-from toolchain.routes.candidates import Route
+from toolchain.routes.bounds import Bounds
+from toolchain.routes.candidates import ROUTE_CAP, Route, candidates
 from toolchain.routes.exact import NEVER, Budget, Outcome, Scheduler, ticks
+from toolchain.routes.problem import TICKS
 from toolchain.routes.schedule import Schedule, timed
 from toolchain.routes.selection import Selection
 
@@ -33,6 +36,8 @@ class Searched:
     lower: int
     combinations: int
     complete: bool
+    beyond: int = 0
+    """Routes left out of the selection, scheduled alone for the bound."""
 
 
 def _ticks(route: Route) -> int:
@@ -46,11 +51,13 @@ def search(
     finish: Callable[[Schedule], Schedule],
     scheduler: Scheduler | None = None,
     on_better: Callable[[Schedule], None] | None = None,
+    bounds: Bounds | None = None,
 ) -> Searched:
     """Schedules on the selection's routes better than ``start`` (whose makespan is the
     upper bound), within ``budget``. ``finish`` makes a timed schedule a plan's (robots
     renamed, parked: ``start`` is one); ``on_better`` sees each better schedule. Securings
-    from a distance are kept as ``start`` has them (they start at once)."""
+    from a distance are kept as ``start`` has them (they start at once). With ``bounds``,
+    the routes the selection left out are scheduled alone too, for the lower bound."""
     problem = selection.problem
     scheduler = Scheduler(problem) if scheduler is None else scheduler
     remote = [j for j in start.jobs if not problem.occupies(j.need)]
@@ -114,7 +121,35 @@ def search(
                 lower = min(lower, outcome.value)
     if complete:
         lower = best
-    return Searched(found, min(lower, best, outside), done, complete)
+    beyond = 0
+    if complete and outside < best and bounds is not None and not budget.out:
+        outside, beyond = _beyond(selection, bounds, scheduler, best, budget)
+    return Searched(found, min(lower, best, outside), done, complete, beyond)
+
+
+def _beyond(
+    selection: Selection, bounds: Bounds, scheduler: Scheduler, best: int, budget: Budget
+) -> tuple[int, int]:
+    """A lower bound on the plans on a route left out of the selection: each such route
+    whose bound is below ``best`` (up to ROUTE_CAP per group), scheduled alone (the other
+    groups only add work); the limit of the routes past those. With the routes scheduled."""
+    lower, count = NEVER, 0
+    for c in selection.groups:
+        if c.closed and c.limit is not None and ticks(c.limit) >= best:
+            continue
+        more = candidates(bounds, c.group, Fraction(best, TICKS), ROUTE_CAP)
+        if more.limit is not None and not more.closed:
+            lower = min(lower, ticks(more.limit))
+        held = {r.hops for r in c.routes}
+        for route in more.routes:
+            if route.hops in held:
+                continue
+            single = scheduler.best((route,), best, budget)
+            count += 1
+            lower = min(lower, single.lower)
+            if budget.out:
+                return min(lower, ticks(route.bound)), count
+    return lower, count
 
 
 def _whole_ticks(schedule: Schedule) -> int:
