@@ -69,11 +69,17 @@ def test_routes_left_out_make_it_optimal_among_the_routes_kept() -> None:
     everything = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60)
     assert everything.verdict.words() == "optimal"
     assert everything.verdict.routes == 2
-    capped = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60, cap=1)
+    capped = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60, cap=1, scheduler=False)
     assert capped.verdict.kind == "optimal among routes"
     assert capped.verdict.words() == "optimal among 1 route"
     assert capped.plan.makespan == everything.plan.makespan == optimum(TWO_WAYS)
     assert capped.verdict.lower_bound < capped.plan.makespan
+    # the route scheduler also schedules the route the model left out, alone: a proof
+    scheduled = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60, cap=1)
+    assert scheduled.verdict.words() == "optimal", scheduled.verdict
+    assert scheduled.searched is not None and scheduled.searched.beyond == 1
+    assert "1 route the model left out" in scheduled.verdict.certificate
+    assert scheduled.plan.makespan == optimum(TWO_WAYS)
 
 
 def test_the_first_plan_alone_is_best_found_with_its_lower_bound() -> None:
