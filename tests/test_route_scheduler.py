@@ -140,3 +140,23 @@ def test_a_challenge_size_arena_is_proven_optimal_without_aries() -> None:
     assert "route scheduler" in run.verdict.certificate
     assert ticks(run.plan.makespan) <= ticks(run.choice.schedule.makespan)
     assert run.searched is not None and run.searched.complete
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_a_route_the_first_plan_does_not_take_may_need_a_securing_from_afar(seed: int) -> None:
+    """Two groups, jammers: the route search times routes whose jammer the first plan never
+    made safe (it is done at once, by the first robot able to), and the plan validates."""
+    mission = scatter(16, uavs=2, ugvs=2, traps=2, jammers=2, groups=2, seed=seed)
+    choice = choose(mission)
+    problem = choice.problem
+    first = {j.need for j in choice.schedule.jobs if not problem.occupies(j.need)}
+    every = {
+        n
+        for _, _, r in choice.selection.routes()
+        for h in r.hops
+        for n in h.needs
+        if not problem.occupies(n)
+    }
+    assert first < every  # some route needs a jammer the first plan leaves alone
+    run = plan_route(mission, "jammers", mode="optimal", timeout=30)
+    assert run.validation.valid and run.verdict.kind == "optimal", run.verdict

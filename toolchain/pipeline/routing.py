@@ -488,9 +488,10 @@ def _schedule_routes(
 
 
 def own_routes(choice: Choice) -> Choice:
-    """``choice`` with each group's model holding only the route of the first schedule, and
-    no symmetry breaking (every able robot may meet every need): a route model whose plans
-    are plans of the whole one, up to the routes' method names."""
+    """``choice`` with each group's model holding only the route of the first schedule and
+    the robots' moves it makes, and no symmetry breaking (every able robot may meet every
+    need): a route model whose plans are plans of the whole one, up to the routes' method
+    names."""
     from toolchain.routes.candidates import Candidates
     from toolchain.routes.selection import Selection
 
@@ -499,7 +500,7 @@ def own_routes(choice: Choice) -> Choice:
         for c, route in zip(choice.selection.groups, choice.schedule.routes, strict=True)
     )
     selection = Selection(choice.problem, groups)
-    return dataclasses.replace(choice, selection=selection, symmetry=False)
+    return dataclasses.replace(choice, selection=selection, symmetry=False, schedule_only=True)
 
 
 def _require_valid(report: Report) -> None:

@@ -27,10 +27,12 @@ def route_problem_context(
     symmetry: bool = True,
     counted: Sequence[str] = (),
     kept: Collection[Job] = (),
+    moves: Collection[tuple[str, str, str]] | None = None,
 ) -> dict[str, Any]:
     """``symmetry``: identical robots restricted to the needs their rank allows
     (:mod:`toolchain.routes.symmetry`; the heuristic's plans are renamed to match).
-    ``counted``: the distance counters of further criteria (their ``dist`` facts)."""
+    ``counted``: the distance counters of further criteria (their ``dist`` facts).
+    ``moves``: the only robot moves written (robot, from, to; None: every one it may need)."""
     problem = selection.problem
     allowed = Symmetry(problem, need_order(selection), symmetry).allowed
     mission = problem.mission
@@ -79,6 +81,8 @@ def route_problem_context(
         for a in sorted({r.at, *targets}, key=order.__getitem__):
             for b in places:
                 minutes = problem.move(kind, a, b)
+                if moves is not None and (r.name, a, b) not in moves:
+                    continue
                 if a != b and minutes is not None:
                     path.append(Fact("path", (r.name, a, b)))
                     dur.append(Fact("dur", (r.name, a, b), str(minutes)))
@@ -167,9 +171,18 @@ def render_route(
     )
     problem = render_template(
         "cohoma/route_problem.anml.j2",
-        route_problem_context(selection, choice.symmetry, counted, kept),
+        route_problem_context(selection, choice.symmetry, counted, kept, _moves(choice)),
     )
     return (
         with_header(domain, source, "domains/cohoma/route.anml.j2"),
         with_header(problem, source, "domains/cohoma/route_problem.anml.j2"),
     )
+
+
+def _moves(choice: Choice) -> set[tuple[str, str, str]] | None:
+    """The robot moves of the choice's schedule, when its model is the schedule's alone."""
+    if not choice.schedule_only:
+        return None
+    schedule = choice.schedule
+    out = {(j.robot, j.origin, j.at) for j in schedule.jobs if j.origin is not None}
+    return out | {(p.robot, p.origin, p.at) for p in schedule.parks if p.origin is not None}

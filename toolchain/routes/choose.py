@@ -33,7 +33,7 @@ routes chosen and the model rendered are the same on every machine and at every 
 IMPROVED = 3
 """... the greedy schedules of the best this many route choices."""
 
-FIRST_NODES = 30_000
+FIRST_NODES = 10_000
 """The route scheduler's nodes (toolchain.routes.exact) on the first schedule's routes,
 after the local search: work, not time, for the same reason."""
 
@@ -59,6 +59,9 @@ class Choice:
     is renamed to match."""
     parking: Fraction = Fraction(0)
     """The robots of the objective's bound on every plan (toolchain.routes.finish.floor)."""
+    schedule_only: bool = False
+    """The model is the schedule's alone: its routes, and only the robots' moves it makes
+    (a part of the whole model's plans, quick to render: the first plan's first check)."""
 
     @property
     def lower_bound(self) -> Fraction:
