@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 ROUTE = "route"
 """The route model's name (``--model route``)."""
 
-SCHEDULER_SHARE = 0.5
+SCHEDULER_SHARE = 0.75
 """The route scheduler searches within this share of the time limit; Aries gets the rest
 when the scheduler proves nothing."""
 
