@@ -95,11 +95,13 @@ def _gone(pid: int, within: float = 5.0) -> bool:
     [
         (signal.SIGTERM, 128 + signal.SIGTERM, "prctl"),
         (signal.SIGKILL, -signal.SIGKILL, "prctl"),
-        (signal.SIGHUP, 128 + signal.SIGHUP, "prctl"),
+        # SIGHUP has SIGTERM's handler (cli.py): slow, as SIGTERM with the watcher, whose
+        # cleanup is SIGTERM's and whose watcher SIGKILL's with the watcher shows at work
+        pytest.param(signal.SIGHUP, 128 + signal.SIGHUP, "prctl", marks=pytest.mark.slow),
         (signal.SIGINT, 130, "prctl"),
         (signal.SIGSEGV, -signal.SIGSEGV, "prctl"),  # a crash of the interpreter
         (signal.SIGKILL, -signal.SIGKILL, "process"),  # the watcher process instead of prctl
-        (signal.SIGTERM, 128 + signal.SIGTERM, "process"),
+        pytest.param(signal.SIGTERM, 128 + signal.SIGTERM, "process", marks=pytest.mark.slow),
     ],
     ids=["SIGTERM", "SIGKILL", "SIGHUP", "SIGINT", "crash", "SIGKILL-watcher", "SIGTERM-watcher"],
 )
@@ -115,13 +117,13 @@ def test_no_solver_outlives_hanml(sig: signal.Signals, code: int, watch: str) ->
         assert "Traceback" not in hanml.communicate()[1].decode()
 
 
-@pytest.mark.aries
 def _wall(args: list[str]) -> tuple[subprocess.CompletedProcess[str], float]:
     started = time.monotonic()
     result = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, check=False)
     return result, time.monotonic() - started
 
 
+@pytest.mark.aries  # by hand: the Aries of a hanml process the harness does not see
 def test_the_time_limit_counts_from_the_command_and_is_kept() -> None:
     # what the promise leaves out: the interpreter's start, hanml's imports and exit,
     # measured here, now, by a command that does the same without solving

@@ -239,7 +239,9 @@ def test_scatter_bounds_are_below_the_optimum_and_first_plans_above(places: int,
     [
         (dict(places=12, uavs=1, ugvs=2, traps=2), range(4)),
         (dict(places=24, uavs=2, ugvs=3, traps=3, groups=2), range(3)),
-        (dict(places=36, uavs=3, ugvs=6, traps=4), range(2)),
+        # the challenge's fleet: one arena in the default run, the second one slow
+        (dict(places=36, uavs=3, ugvs=6, traps=4), range(1)),
+        pytest.param(dict(places=36, uavs=3, ugvs=6, traps=4), range(1, 2), marks=pytest.mark.slow),
     ],
 )
 def test_first_plans_of_scatter_arenas_are_valid(spec: dict, seeds: range) -> None:
