@@ -22,10 +22,13 @@ import os
 import sys
 from collections.abc import Callable, Generator, Iterable
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import pytest
 from hypothesis import HealthCheck, settings
+
+if TYPE_CHECKING:
+    from toolchain.pipeline import PlanJob
 
 pytest_plugins = ["pytester"]  # tests/test_harness.py runs pytest on small test files
 
@@ -189,6 +192,20 @@ def pytest_runtest_makereport(
         )
         _AriesWatch.started.discard(item.nodeid)  # reported once
     return report
+
+
+# ------------------------------------------------------------ shared real solves
+
+
+@pytest.fixture(scope="session")
+def step1_optimal() -> PlanJob:
+    """The optimized model's optimal plan of the reference step 1 (depth 6, 28 min), solved
+    by the real Aries once for the modules that read it (tests/test_validate.py,
+    tests/test_replan.py); the tests that ask for it are marked ``aries``."""
+    from toolchain import pipeline
+
+    step1 = ROOT / "problems" / "cohoma" / "step1.toml"
+    return pipeline.plan([step1], model="optimized", mode="optimal", max_depth=6, timeout=60)
 
 
 # ---------------------------------------------------------------------------- files

@@ -137,11 +137,10 @@ def test_secure_lose_and_objective_events() -> None:
 
 
 @pytest.fixture(scope="module")
-def step1_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A real, optimal Aries plan of step 1 (makespan 28), as `hanml plan --json` prints it."""
-    job = pipeline.plan(
-        [STEPS / "step1.toml"], model="optimized", mode="optimal", max_depth=6, timeout=60
-    )
+def step1_plan(tmp_path_factory: pytest.TempPathFactory, step1_optimal: pipeline.PlanJob) -> Path:
+    """A real, optimal Aries plan of step 1 (makespan 28), as `hanml plan --json` prints it
+    (tests/conftest.py's solve, shared with tests/test_validate.py)."""
+    job = step1_optimal
     assert job.result.status == "optimal"
     path = tmp_path_factory.mktemp("plan") / "step1.plan.json"
     path.write_text(present.json_text(job.operator, job.plan), encoding="utf-8")

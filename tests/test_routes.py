@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 from fractions import Fraction
+from typing import Any
 
 import pytest
 
@@ -15,9 +16,10 @@ from tests.route_oracle import optimum
 from toolchain.diagnostics import HanmlError
 from toolchain.mission import Mission, parse_mission
 from toolchain.pipeline.routing import rendered_route
+from toolchain.render.route import render_route
 from toolchain.routes.bounds import Bounds
 from toolchain.routes.candidates import candidates
-from toolchain.routes.choose import choose
+from toolchain.routes.choose import Choice, choose
 from toolchain.routes.plan import plan_of
 from toolchain.routes.problem import RouteProblem
 from toolchain.validate import check_plan
@@ -234,20 +236,33 @@ def test_scatter_bounds_are_below_the_optimum_and_first_plans_above(places: int,
     assert report.valid, [v.message for v in report.violations]
 
 
+CHALLENGE = dict(places=36, uavs=3, ugvs=6, traps=4)
+"""The challenge's fleet (3 UAVs, 6 UGVs) on a 36-place scatter arena."""
+_CHOICES: dict[tuple[Any, ...], tuple[Mission, Choice]] = {}
+
+
+def scatter_choice(seed: int, **spec: Any) -> tuple[Mission, Choice]:
+    """A scatter arena and its first choice, made once for the tests that read both."""
+    key = (seed, *sorted(spec.items()))
+    if key not in _CHOICES:
+        mission = scatter(seed=seed, **spec)
+        _CHOICES[key] = mission, choose(mission)
+    return _CHOICES[key]
+
+
 @pytest.mark.parametrize(
     ("spec", "seeds"),
     [
         (dict(places=12, uavs=1, ugvs=2, traps=2), range(4)),
         (dict(places=24, uavs=2, ugvs=3, traps=3, groups=2), range(3)),
         # the challenge's fleet: one arena in the default run, the second one slow
-        (dict(places=36, uavs=3, ugvs=6, traps=4), range(1)),
-        pytest.param(dict(places=36, uavs=3, ugvs=6, traps=4), range(1, 2), marks=pytest.mark.slow),
+        (CHALLENGE, range(1)),
+        pytest.param(CHALLENGE, range(1, 2), marks=pytest.mark.slow),
     ],
 )
 def test_first_plans_of_scatter_arenas_are_valid(spec: dict, seeds: range) -> None:
     for seed in seeds:
-        mission = scatter(seed=seed, **spec)
-        choice = choose(mission)
+        mission, choice = scatter_choice(seed, **spec)
         _, _, model = rendered_route(mission, "scatter", choice)
         plan = plan_of(choice.selection, choice.schedule)
         report = check_plan(model, plan, minutes_per_unit=mission.units.time)
@@ -259,17 +274,18 @@ def test_the_first_plan_and_its_routes_do_not_depend_on_the_clock(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """The local search is bounded by work: the same mission gives the same schedule and the
-    same rendered model, however slow the machine (here: a clock that races ahead)."""
+    same rendered model, however slow the machine (here: a clock that races ahead). The
+    first choice is the one the arena test above made (the same arena, the same code)."""
     import time
 
-    mission = scatter(36, seed=1)
-    first = choose(mission)
+    mission, first = scatter_choice(0, **CHALLENGE)
     ticks = iter(range(0, 10**9, 1000))
     monkeypatch.setattr(time, "monotonic", lambda: float(next(ticks)))
     second = choose(mission)
     assert first.schedule == second.schedule
     assert first.selection.groups == second.selection.groups
-    assert rendered_route(mission, "m", first)[1] == rendered_route(mission, "m", second)[1]
+    # the same text (rendered only: its parse and check are the arena test's)
+    assert render_route(mission, "m", first) == render_route(mission, "m", second)
 
 
 def test_the_iterated_local_search_keeps_or_improves_the_greedy_schedule() -> None:

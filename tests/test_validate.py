@@ -421,8 +421,8 @@ def test_hanml_validate_on_planning_files(tmp_path: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def step1() -> pipeline.PlanJob:
-    return pipeline.plan([STEPS / "step1.toml"], model="optimized", mode="optimal", max_depth=6)
+def step1(step1_optimal: pipeline.PlanJob) -> pipeline.PlanJob:
+    return step1_optimal  # tests/conftest.py's, solved once for the session
 
 
 @pytest.fixture(scope="module")
