@@ -134,6 +134,16 @@ def test_what_the_route_model_does_not_plan_is_refused() -> None:
     assert "the objective names no human group; use --model optimized" in str(caught.value)
 
 
+def test_a_depth_bound_is_refused_by_the_route_model_not_ignored() -> None:
+    """The route model's depth is constant: ``--max-depth`` would bound nothing, so the
+    command says so (exit 1) rather than plan as if it had (the paper's models take it:
+    tests/test_plan.py)."""
+    for args in (["-m", "route"], []):  # asked for, and the default
+        out = runner.invoke(app, ["plan", str(STEPS / "step1.toml"), *args, "--max-depth", "4"])
+        assert out.exit_code == 1, out.output
+        assert "--max-depth bounds the decomposition of the paper's models" in out.output
+
+
 LINE_AB_BC = '{ between = ["A", "B"], length = 2 }, { between = ["B", "C"], length = 2 }'
 # robots with a place in the objective: uav1 must end far away at D (its way there bounds
 # the makespan, Aries proves the rest); ugv1 back at A and uav1 at D, with humans as fast

@@ -238,6 +238,12 @@ def plan(
 
         if optimize:
             raise HanmlError("--optimize rewrites planning files; the route model is not one")
+        if max_depth is not None:
+            raise HanmlError(
+                "--max-depth bounds the decomposition of the paper's models (--model natural "
+                "or optimized); the route model's depth is the same for every route, so it "
+                "takes no bound"
+            )
         return route_job(
             Path(inputs[0]), mode, timeout, on_plan, on_bound, started, loaded, previous
         )
