@@ -107,6 +107,29 @@ def test_a_crashing_aries_leaves_the_first_plan_best_found(
     assert "crashed" in run.verdict.certificate
 
 
+def test_an_aries_that_refuses_the_problem_leaves_the_plan_best_found(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Aries 0.5 refuses a problem over its 4 MB gRPC limit (seen on a 64-place arena): the
+    plan in hand stands, validated, and the verdict says what Aries said (fault injected)."""
+    import toolchain.solve
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise HanmlError(
+            "Aries failed: decoded message length too large",
+            exit_code=toolchain.solve.EXIT_ENGINE_ERROR,
+        )
+
+    monkeypatch.setattr(toolchain.solve, "solve", refuse)
+    mission = MISSIONS["middle"]
+    run = plan_route(mission, "middle", mode="optimal", timeout=20, scheduler=False)
+    assert run.verdict.kind == "best found" and run.validation.valid
+    assert run.plan.makespan == choose(mission).schedule.makespan
+    assert run.verdict.certificate == (
+        "Aries could not search: Aries failed: decoded message length too large"
+    )
+
+
 def test_the_verdict_is_in_the_text_and_the_json(tmp_path: Path) -> None:
     mission = tmp_path / "middle.toml"
     from toolchain.mission import to_toml

@@ -19,6 +19,7 @@ from toolchain.mission import Mission
 from toolchain.plan import Plan
 
 if TYPE_CHECKING:
+    from toolchain.diagnostics import HanmlError
     from toolchain.objective import CriterionResult, Job
     from toolchain.pipeline.objectives import Lexicographic, Solved
     from toolchain.pipeline.planning import PlanJob
@@ -376,6 +377,7 @@ def plan_route(
     searched: Searched | None = None
     ran = mode != "first" and lower < first.makespan
     best_seconds: float | None = None
+    failure: HanmlError | None = None  # Aries's failure, when it failed
     if ran and scheduler:
         from toolchain.solve import DEFAULT_TIMEOUT
 
@@ -390,7 +392,9 @@ def plan_route(
     if ran and (searched is None or not searched.complete):
         bound = lower if searched is None else max(lower, searched.lower_bound)
         if best.makespan > bound:
-            result = _search(model, choice, best.makespan, timeout, started, on_plan, first_seconds)
+            result, failure = _search(
+                model, choice, best.makespan, timeout, started, on_plan, first_seconds
+            )
         if result is not None and result.plan is not None and result.plan.makespan < best.makespan:
             # validated against the model without the deadline; an invalid plan is reported
             # (exit 8), never shown
@@ -399,7 +403,7 @@ def plan_route(
             best_seconds = next(t for m, t in result.improvements if m == result.makespan)
         if result is not None:
             proof_seconds = result.elapsed
-    verdict = decide(choice, best.makespan, result, ran=ran, searched=searched)
+    verdict = decide(choice, best.makespan, result, ran, searched, failure)
     if verdict.kind == "best found":
         proof_seconds = None
     elif proof_seconds is None:  # the bounds, at once
@@ -517,13 +521,14 @@ def _search(
     started: float,
     on_plan: Callable[[Fraction, float], None] | None,
     first_seconds: float,
-) -> SolveResult | None:
-    """Aries's anytime search on the route model, within the first plan's makespan rounded up
+) -> tuple[SolveResult | None, HanmlError | None]:
+    """Aries's anytime search on the route model, within the plan's makespan rounded up
     (a deadline that keeps that plan: Aries proves its own optimum, see ``with_deadline``).
-    A crash of Aries before any plan of its own leaves the first plan standing (None)."""
+    A crash of Aries before any plan of its own, or its refusal, leaves the plan standing
+    (no result, and what Aries said)."""
     from toolchain.diagnostics import HanmlError
     from toolchain.routes.selection import group_label, park_label
-    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_CRASH, solve
+    from toolchain.solve import DEFAULT_TIMEOUT, EXIT_CRASH, EXIT_ENGINE_ERROR, solve
 
     def improved(makespan: Fraction, elapsed: float) -> None:
         if on_plan is not None and makespan < upper:
@@ -532,17 +537,18 @@ def _search(
     labels = [group_label(c.group) for c in choice.selection.groups]
     labels += [park_label(robot) for robot in choice.problem.goals]
     try:
-        return solve(
+        result = solve(
             with_deadline(model, labels, math.ceil(upper)),
             mode="anytime",
             timeout=DEFAULT_TIMEOUT if timeout is None else timeout,
             on_plan=improved,
             started=started,
         )
+        return result, None
     except HanmlError as error:
-        if error.exit_code != EXIT_CRASH:
+        if error.exit_code not in (EXIT_CRASH, EXIT_ENGINE_ERROR):
             raise
-        return None
+        return None, error
 
 
 def searched_everything(result: SolveResult) -> bool:
@@ -560,10 +566,11 @@ def decide(
     result: SolveResult | None,
     ran: bool = True,
     searched: Searched | None = None,
+    failure: HanmlError | None = None,
 ) -> Verdict:
     """The verdict on a plan of ``makespan`` (docs/model.md, "Verdicts"); ``ran``: the
-    searches were started (``result`` None then: Aries did not run, or crashed before a
-    plan of its own); ``searched``: what the route scheduler proved."""
+    searches were started (``result`` None then: Aries did not run, or failed before a
+    plan of its own, saying ``failure``); ``searched``: what the route scheduler proved."""
     selection = choice.selection
     lower = choice.lower_bound
     routes = sum(len(c.routes) for c in selection.groups)
@@ -628,6 +635,8 @@ def decide(
         why = "the first plan only (--mode first): no search"
     elif not choice.problem.moves_only:
         why = "robots that explore faster than they move may take other ways"
+    elif failure is not None and failure.exit_code == _engine_error():
+        why = f"Aries could not search: {failure}"
     elif result is None or result.final_crash or result.crashes:
         why = "Aries crashed during the search"
     elif result.timed_out:
@@ -635,6 +644,12 @@ def decide(
     else:
         why = f"Aries's search gave no proof ({result.engine_status or 'no answer'})"
     return Verdict("best found", makespan, lower, routes, why)
+
+
+def _engine_error() -> int:
+    from toolchain.solve import EXIT_ENGINE_ERROR  # Aries ran: its client is loaded
+
+    return EXIT_ENGINE_ERROR
 
 
 def _combinations(count: int) -> str:
