@@ -160,3 +160,23 @@ def test_a_route_the_first_plan_does_not_take_may_need_a_securing_from_afar(seed
     assert first < every  # some route needs a jammer the first plan leaves alone
     run = plan_route(mission, "jammers", mode="optimal", timeout=30)
     assert run.validation.valid and run.verdict.kind == "optimal", run.verdict
+
+
+def test_a_cut_route_search_keeps_a_true_lower_bound() -> None:
+    """The route search over two groups' routes, its budget cut short: its bound is at
+    most the brute force's optimum, and it claims no proof."""
+    from toolchain.routes.search import search
+
+    mission = MISSIONS["two groups"]
+    choice = choose(mission)
+    best = ticks(optimum(mission))
+    whole = search(
+        choice.selection, choice.schedule, Budget(10**7), lambda s: finished(choice.problem, s)
+    )
+    assert whole.complete and whole.lower == best
+    for nodes in (1, 2, 5, 20, 100):
+        cut = search(
+            choice.selection, choice.schedule, Budget(nodes), lambda s: finished(choice.problem, s)
+        )
+        assert cut.lower <= best, nodes
+        assert cut.lower == best or not cut.complete, nodes

@@ -50,6 +50,17 @@ class Budget:
     deadline: float | None = None
     out: bool = False
 
+    def share(self, nodes: int) -> Budget:
+        """A part of this budget, of at most ``nodes`` (the same deadline); give it back
+        with :meth:`settle`."""
+        return Budget(min(nodes, self.nodes), self.deadline, self.out)
+
+    def settle(self, part: Budget, nodes: int) -> None:
+        """Charge what ``part`` (shared with ``nodes``) spent."""
+        self.nodes -= min(nodes, self.nodes) - max(part.nodes, 0)
+        if self.nodes <= 0 or (self.deadline is not None and time.monotonic() >= self.deadline):
+            self.out = True
+
     def spend(self) -> bool:
         """One node; False once the budget is out."""
         self.nodes -= 1

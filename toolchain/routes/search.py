@@ -22,6 +22,9 @@ from toolchain.routes.problem import TICKS
 from toolchain.routes.schedule import Schedule, timed
 from toolchain.routes.selection import Selection
 
+COMBINATION_NODES = 1_000_000
+"""At most this many of the budget's nodes for one combination of routes (a few seconds)."""
+
 COMBINATIONS_CAP = 200_000
 """At most this many route combinations are ordered; past it, the search proves nothing."""
 
@@ -93,8 +96,9 @@ def search(
             for g, i in enumerate(combo):
                 single = alone.get((g, i))
                 if single is None or (not single.settled and single.value >= best):
-                    single = scheduler.best((routes[g],), best, budget)
+                    single = _within(scheduler, (routes[g],), best, budget)
                     alone[(g, i)] = single
+                floor = max(floor, single.lower)  # the others' needs only add work
                 if single.lower >= best:
                     cut = True
                     break
@@ -104,11 +108,11 @@ def search(
                 lower = min(lower, floor)
                 complete = False
                 break
-        outcome = scheduler.best(routes, best, budget)
+        outcome = _within(scheduler, routes, best, budget)
         done += 1
         if not outcome.settled:
             complete = False
-            lower = min(lower, outcome.lower)
+            lower = min(lower, max(outcome.lower, floor))
         if outcome.sequences is not None and outcome.value < best:
             schedule = finish(timed(problem, routes, outcome.sequences, remote))
             if _whole_ticks(schedule) < best:
@@ -150,6 +154,15 @@ def _beyond(
             if budget.out:
                 return min(lower, ticks(route.bound)), count
     return lower, count
+
+
+def _within(scheduler: Scheduler, routes: tuple[Route, ...], best: int, budget: Budget) -> Outcome:
+    """The scheduler on ``routes``, within COMBINATION_NODES of ``budget``: one hard
+    combination leaves the others their chance (it stays unsettled, its bound kept)."""
+    part = budget.share(COMBINATION_NODES)
+    outcome = scheduler.best(routes, best, part)
+    budget.settle(part, COMBINATION_NODES)
+    return outcome
 
 
 def _whole_ticks(schedule: Schedule) -> int:
