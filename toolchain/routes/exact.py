@@ -378,7 +378,7 @@ class _Part:
                     bound = max(bound, free[w] + way - 1)
         if bound >= best:
             return True
-        children.sort()
+        children.sort(key=lambda c: (c[6], c[0]))  # the earliest start first
         for i, (end, n, w, a, b, ticks, start) in enumerate(children):
             if max(value, end) >= self.best:
                 continue
