@@ -180,3 +180,25 @@ def test_a_cut_route_search_keeps_a_true_lower_bound() -> None:
         )
         assert cut.lower <= best, nodes
         assert cut.lower == best or not cut.complete, nodes
+
+
+def test_the_route_search_ends_when_its_plan_reaches_a_known_bound() -> None:
+    """A schedule at a bound proved already (the route bounds) is optimal: the search ends
+    there, with no more combinations scheduled than it took to find it."""
+    from toolchain.routes.search import search
+
+    mission = MISSIONS["two groups"]
+    choice = choose(mission)
+    best = ticks(optimum(mission))
+    unknown = search(
+        choice.selection, choice.schedule, Budget(10**7), lambda s: finished(choice.problem, s)
+    )
+    known = search(
+        choice.selection,
+        choice.schedule,
+        Budget(10**7),
+        lambda s: finished(choice.problem, s),
+        known=best,
+    )
+    assert known.complete and known.lower == unknown.lower == best
+    assert known.combinations <= unknown.combinations

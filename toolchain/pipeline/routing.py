@@ -445,7 +445,7 @@ def _schedule_routes(
     """The route scheduler over the selection (toolchain.routes.search) until ``deadline``
     (``time.monotonic()``): what it proved, and its best plan when better than the first
     (validated on ``model``: a plan it rejects is our bug, an internal error)."""
-    from toolchain.routes.exact import Budget
+    from toolchain.routes.exact import Budget, ticks
     from toolchain.routes.finish import finished
     from toolchain.routes.plan import plan_of
     from toolchain.routes.problem import TICKS
@@ -469,7 +469,13 @@ def _schedule_routes(
 
     budget = Budget(SCHEDULER_NODES, deadline)
     done = search(
-        selection, choice.schedule, budget, finish, on_better=better, bounds=choice.bounds
+        selection,
+        choice.schedule,
+        budget,
+        finish,
+        on_better=better,
+        bounds=choice.bounds,
+        known=ticks(choice.lower_bound),
     )
     lower = Fraction(done.lower, TICKS)
     if on_bound is not None and not done.complete and lower > choice.lower_bound:

@@ -55,12 +55,15 @@ def search(
     scheduler: Scheduler | None = None,
     on_better: Callable[[Schedule], None] | None = None,
     bounds: Bounds | None = None,
+    known: int = 0,
 ) -> Searched:
     """Schedules on the selection's routes better than ``start`` (whose makespan is the
     upper bound), within ``budget``. ``finish`` makes a timed schedule a plan's (robots
     renamed, parked: ``start`` is one); ``on_better`` sees each better schedule. Securings
     from a distance are kept as ``start`` has them (they start at once). With ``bounds``,
-    the routes the selection left out are scheduled alone too, for the lower bound."""
+    the routes the selection left out are scheduled alone too, for the lower bound.
+    ``known``: a lower bound already proved (ticks); a schedule that reaches it ends the
+    search."""
     problem = selection.problem
     scheduler = Scheduler(problem) if scheduler is None else scheduler
     remote = [j for j in start.jobs if not problem.occupies(j.need)]
@@ -83,6 +86,8 @@ def search(
     done = 0
     complete = True
     for combo in combos:
+        if best <= known:
+            return Searched(found, best, done, True)
         routes = tuple(groups[g][i] for g, i in enumerate(combo))
         floor = max(_ticks(r) for r in routes)
         if floor >= best:
@@ -126,7 +131,7 @@ def search(
     if complete:
         lower = best
     beyond = 0
-    if complete and outside < best and bounds is not None and not budget.out:
+    if complete and outside < best and known < best and bounds is not None and not budget.out:
         outside, beyond = _beyond(selection, bounds, scheduler, best, budget)
     return Searched(found, min(lower, best, outside), done, complete, beyond)
 
