@@ -45,8 +45,8 @@ runner = CliRunner()
 
 @pytest.fixture(scope="module")
 def step1_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Step 1 solved by the real Aries (optimal within depth 6), saved as `plan --json`."""
-    job = pipeline.plan([STEPS[1]], mode="optimal", max_depth=6)
+    """Step 1 planned by the default model (the route model), saved as `plan --json`."""
+    job = pipeline.plan([STEPS[1]], mode="optimal")
     path = tmp_path_factory.mktemp("plan") / "step1.json"
     path.write_text(present.json_text(job.operator, job.plan), encoding="utf-8")
     return path

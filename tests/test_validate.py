@@ -605,7 +605,7 @@ def test_edit_only_the_operator_view_is_rejected(
 
 @pytest.fixture(scope="module")
 def two_uavs() -> pipeline.PlanJob:
-    return pipeline.plan([HERE / "step1_two_uavs.toml"], mode="optimal", max_depth=6)
+    return pipeline.plan([HERE / "step1_two_uavs.toml"], mode="optimal")
 
 
 @pytest.mark.aries
