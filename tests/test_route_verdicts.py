@@ -82,6 +82,26 @@ def test_routes_left_out_make_it_optimal_among_the_routes_kept() -> None:
     assert scheduled.plan.makespan == optimum(TWO_WAYS)
 
 
+def test_the_route_scheduler_says_which_routes_it_did_not_search(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The scheduler may look at no route past the model's (its cap set to 0 here): its proof
+    is then over the routes the model holds, and the verdict says so."""
+    import toolchain.routes.search
+
+    monkeypatch.setattr(toolchain.routes.search, "ROUTE_CAP", 0)
+    run = plan_route(TWO_WAYS, "two ways", mode="first", cap=1)
+    assert run.verdict.kind == "best found"  # no search in --mode first
+    run = plan_route(TWO_WAYS, "two ways", mode="optimal", timeout=60, cap=1)
+    assert run.result is None  # the scheduler's search ended on its own: Aries did not run
+    assert run.verdict.kind == "optimal among routes", run.verdict
+    assert run.verdict.words() == "optimal among 1 route"
+    assert run.verdict.certificate.endswith(
+        "the 1 route the model holds; routes past those were not searched"
+    )
+    assert run.plan.makespan == optimum(TWO_WAYS)
+
+
 def test_the_first_plan_alone_is_best_found_with_its_lower_bound() -> None:
     mission = MISSIONS["middle"]
     run = plan_route(mission, "middle", mode="first")

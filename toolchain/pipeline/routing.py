@@ -602,13 +602,16 @@ def decide(
             f"the route scheduler searched every schedule on every {what})",
         )
     if searched is not None and searched.complete and choice.problem.moves_only:
+        beyond = (
+            f", and {_routes(searched.beyond)} it left out, each alone" if searched.beyond else ""
+        )
         return Verdict(
             "optimal among routes",
             makespan,
             max(lower, searched.lower_bound),
             routes,
-            f"the route scheduler searched every schedule of the {_routes(routes)} with the "
-            "best bounds; other routes were not searched",
+            f"the route scheduler searched every schedule of the {_routes(routes)} the model "
+            f"holds{beyond}; routes past those were not searched",
         )
     if searched is not None:
         lower = max(lower, searched.lower_bound)
