@@ -120,14 +120,15 @@ def search(
             lower = min(lower, max(outcome.lower, floor))
         if outcome.sequences is not None and outcome.value < best:
             schedule = finish(timed(problem, routes, outcome.sequences, remote))
-            if _whole_ticks(schedule) < best:
-                best = _whole_ticks(schedule)
+            span = _whole_ticks(schedule)
+            if span > outcome.value:  # finished later (securings of a place set apart): the
+                complete = False  # combination's best lies between, unproven
+                lower = min(lower, outcome.value)
+            if span < best:
+                best = span
                 found = schedule
                 if on_better is not None:
                     on_better(schedule)
-            elif outcome.settled:  # the scheduler's best ends later once timed: no proof
-                complete = False
-                lower = min(lower, outcome.value)
     if complete:
         lower = best
     beyond = 0
