@@ -202,3 +202,20 @@ def test_the_route_search_ends_when_its_plan_reaches_a_known_bound() -> None:
     )
     assert known.complete and known.lower == unknown.lower == best
     assert known.combinations <= unknown.combinations
+
+
+@pytest.mark.usefixtures("no_aries")
+def test_no_proof_where_exploring_is_faster_than_moving() -> None:
+    """A UAV that explores faster than it flies may travel by exploring, which the route
+    model's moves do not do: the scheduler's search proves nothing then, and says why."""
+    from tests.test_routes import BOTH_AT, LINE, tiny
+
+    mission = tiny(LINE, BOTH_AT.format("B", "B"), 'H = "C"', pace=1, uav="explore_speed = 2")
+    run = plan_route(mission, "fast explorer", mode="optimal", timeout=30)
+    assert not run.choice.problem.moves_only
+    assert run.validation.valid
+    assert run.verdict.kind == "best found", run.verdict
+    assert (
+        run.verdict.certificate == "robots that explore faster than they move may take other ways"
+    )
+    assert run.verdict.lower_bound <= run.plan.makespan
