@@ -8,7 +8,7 @@ from dataclasses import replace
 from fractions import Fraction
 
 from toolchain.routes.problem import EPSILON, Explore, RouteProblem
-from toolchain.routes.schedule import Job, Park, Schedule, Walk
+from toolchain.routes.schedule import Job, Park, Schedule, walks_after
 
 
 def finished(problem: RouteProblem, schedule: Schedule) -> Schedule:
@@ -62,18 +62,8 @@ def separated(problem: RouteProblem, schedule: Schedule) -> Schedule:
         if holds:
             state[job.robot] = (job.to, job.end + EPSILON)
         jobs.append(job)
-    done = {job.need: job.end for job in jobs}
-    walks: list[Walk] = []
-    for route in schedule.routes:
-        arrived = None
-        for hop in route.hops:
-            start = Fraction(0) if arrived is None else arrived + EPSILON
-            for need in hop.needs:
-                start = max(start, done[need] + EPSILON)
-            walk = Walk(route.group.name, hop.f, hop.t, start, hop.walk)
-            walks.append(walk)
-            arrived = walk.end
-    return replace(schedule, jobs=tuple(jobs), walks=tuple(walks))
+    walks = walks_after(schedule.routes, {job.need: job.end for job in jobs})
+    return replace(schedule, jobs=tuple(jobs), walks=walks)
 
 
 def parked(problem: RouteProblem, schedule: Schedule) -> Schedule:

@@ -141,6 +141,12 @@ def timed(
                     job = from_afar(problem, need)
                     jobs.append(job)
                     ends[need] = job.end
+    return Schedule(routes, tuple(jobs), walks_after(routes, ends))
+
+
+def walks_after(routes: Sequence[Route], ends: dict[Need, Fraction]) -> tuple[Walk, ...]:
+    """Each group's walks as early as they can be: the first from 0, each one tick after
+    the one before and after its hop's needs end (``ends``)."""
     walks = []
     for route in routes:
         arrived = Fraction(0)
@@ -150,4 +156,4 @@ def timed(
                 begin = max(begin, ends[need] + EPSILON)
             walks.append(Walk(route.group.name, hop.f, hop.t, begin, hop.walk))
             arrived = begin + hop.walk
-    return Schedule(routes, tuple(jobs), tuple(walks))
+    return tuple(walks)
