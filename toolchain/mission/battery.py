@@ -115,6 +115,19 @@ def _values(reader: _Tables, t: dict[str, Any], path: KeyPath) -> dict[str, Any]
 
 
 def _whole(reader: _Tables, t: dict[str, Any], path: KeyPath, key: str) -> int | None:
+    value = _number(reader, t, path, key, whole=True)
+    return None if value is None else int(value)
+
+
+def _rate(reader: _Tables, t: dict[str, Any], path: KeyPath, key: str) -> Fraction | None:
+    return _number(reader, t, path, key, whole=False)
+
+
+def _number(
+    reader: _Tables, t: dict[str, Any], path: KeyPath, key: str, *, whole: bool
+) -> Fraction | None:
+    """``t[key]``, a number at least 0 within the planner's range (``whole``: and a whole
+    number of battery units), or None after a positioned error."""
     from toolchain.mission.load import NUMBER_LIMIT, _describe, _fraction
 
     value = _fraction(t[key])
@@ -122,27 +135,12 @@ def _whole(reader: _Tables, t: dict[str, Any], path: KeyPath, key: str) -> int |
         reader.error((*path, key), f"expected a number, got {_describe(t[key])}")
     elif value < 0:
         reader.error((*path, key), f"{key} must not be negative, got {t[key]}")
-    elif value.denominator != 1:
+    elif whole and value.denominator != 1:
         reader.error(
             (*path, key),
             f"{key} must be a whole number of battery units, got {t[key]} (choose a smaller "
             "unit, e.g. '0.1 Wh', so that every level is whole: batteries have no tolerance)",
         )
-    elif value > NUMBER_LIMIT:
-        reader.error((*path, key), f"{key} {t[key]} is out of the planner's range")
-    else:
-        return int(value)
-    return None
-
-
-def _rate(reader: _Tables, t: dict[str, Any], path: KeyPath, key: str) -> Fraction | None:
-    from toolchain.mission.load import NUMBER_LIMIT, _describe, _fraction
-
-    value = _fraction(t[key])
-    if value is None:
-        reader.error((*path, key), f"expected a number, got {_describe(t[key])}")
-    elif value < 0:
-        reader.error((*path, key), f"{key} must not be negative, got {t[key]}")
     elif value > NUMBER_LIMIT:
         reader.error((*path, key), f"{key} {t[key]} is out of the planner's range")
     else:
